@@ -1,0 +1,65 @@
+"""A sound, incomplete, syntactic entailment check used for absorption.
+
+``entails(a, b)`` returning True guarantees that every word satisfying ``a`` satisfies ``b``.
+Returning False means only "not shown". The rules are the ones progression needs so that the task
+families collapse: after ``a`` is seen, ``F b | F (a & F b)`` must become ``F b``.
+"""
+
+from __future__ import annotations
+
+from lotus.ltl.formula import (
+    ALWAYS,
+    AND,
+    EVENTUALLY,
+    FALSE,
+    OR,
+    TRUE,
+    UNTIL,
+    Formula,
+)
+
+_memo: dict[tuple[int, int], bool] = {}
+
+
+def entails(a: Formula, b: Formula) -> bool:
+    """True when ``a`` is shown to imply ``b`` (``a ⊨ b``) by syntactic rules."""
+    if a is b or b is TRUE or a is FALSE:
+        return True
+    key = (a.id, b.id)
+    found = _memo.get(key)
+    if found is None:
+        found = _memo[key] = _entails(a, b)
+    return found
+
+
+def _entails(a: Formula, b: Formula) -> bool:
+    # Split the junctions first: they are exact (not merely sufficient) decompositions.
+    if b.op == AND:
+        return all(entails(a, c) for c in b.args)
+    if a.op == OR:
+        return all(entails(d, b) for d in a.args)
+    if a.op == AND and any(entails(c, b) for c in a.args):
+        return True
+    if b.op == OR and any(entails(a, d) for d in b.args):
+        return True
+    if b.op == EVENTUALLY:
+        # a ⊨ x implies a ⊨ F x; F x ⊨ F y when x ⊨ F y; x U y ⊨ F y.
+        if entails(a, b.args[0]):
+            return True
+        if a.op == EVENTUALLY and entails(a.args[0], b):
+            return True
+        if a.op == UNTIL and entails(a.args[1], b):
+            return True
+    if b.op == UNTIL:
+        left, right = b.args
+        if entails(a, right):
+            return True
+        if a.op == UNTIL and entails(a.args[0], left) and entails(a.args[1], right):
+            return True
+    if a.op == ALWAYS:
+        # G x ⊨ x, and G x ⊨ G y when x ⊨ y.
+        if entails(a.args[0], b):
+            return True
+        if b.op == ALWAYS and entails(a.args[0], b.args[0]):
+            return True
+    return False

@@ -1,0 +1,78 @@
+"""LTL progression (Bacchus & Kabanza): what is left of a task after one step.
+
+``progress(f, σ)`` satisfies, for every infinite word ``u``: ``σ·u ⊨ f  ⟺  u ⊨ progress(f, σ)``.
+The constructors simplify as they build, so a satisfied task is exactly ``TRUE`` and a violated one
+exactly ``FALSE``. Results are cached on the formula per label, so a step of a running task costs a
+dict lookup.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from lotus.ltl.formula import (
+    ALWAYS,
+    AND,
+    EVENTUALLY,
+    FALSE,
+    FALSE_OP,
+    NEXT,
+    NOT,
+    OR,
+    PROP,
+    TRUE,
+    TRUE_OP,
+    UNTIL,
+    And,
+    Formula,
+    Not,
+    Or,
+)
+
+Label = frozenset[str]
+
+
+def progress(formula: Formula, true_props: Iterable[str]) -> Formula:
+    """The formula that must hold from the next step on, given the propositions true now."""
+    label = true_props if isinstance(true_props, frozenset) else frozenset(true_props)
+    cache = formula._progress
+    found = cache.get(label)
+    if found is None:
+        found = cache[label] = _progress(formula, label)
+    return found
+
+
+def progress_word(formula: Formula, word: Iterable[Iterable[str]]) -> Formula:
+    """Progress through a finite sequence of labels, stopping early at TRUE or FALSE."""
+    for label in word:
+        if formula.is_constant:
+            break
+        formula = progress(formula, label)
+    return formula
+
+
+def _progress(f: Formula, label: Label) -> Formula:
+    op = f.op
+    if op == PROP:
+        return TRUE if f.name in label else FALSE
+    if op == TRUE_OP or op == FALSE_OP:
+        return f
+    if op == NOT:
+        return Not(progress(f.args[0], label))
+    if op == AND:
+        return And(*(progress(g, label) for g in f.args))
+    if op == OR:
+        return Or(*(progress(g, label) for g in f.args))
+    if op == NEXT:
+        return f.args[0]
+    if op == EVENTUALLY:
+        return Or(progress(f.args[0], label), f)
+    if op == ALWAYS:
+        return And(progress(f.args[0], label), f)
+    if op == UNTIL:
+        left, right = f.args
+        return Or(progress(right, label), And(progress(left, label), f))
+    raise AssertionError(f"unknown operator {op!r}")  # unreachable: constructors fix the set
+
+
+__all__ = ["FALSE", "TRUE", "progress", "progress_word"]
