@@ -234,8 +234,12 @@ def _junction(op: str, operands: Iterable[Formula]) -> Formula:
     return _intern(op, tuple(items), None)
 
 
-def _canonical_key(f: Formula) -> tuple[bool, str]:
-    return (f.op not in (PROP, NOT), f.text)
+_SORT_RANK: Final = {PROP: 0, NOT: 0, OR: 1, AND: 1}
+
+
+def _canonical_key(f: Formula) -> tuple[int, str]:
+    # Literals first, then junctions, then temporal operators: ``F ((a | b) & F c)``.
+    return (_SORT_RANK.get(f.op, 2), f.text)
 
 
 def _absorb(op: str, items: list[Formula]) -> list[Formula]:
@@ -252,11 +256,10 @@ def _absorb(op: str, items: list[Formula]) -> list[Formula]:
             if i == j:
                 continue
             weaker, stronger = (f, g) if op == AND else (g, f)
-            if entails(stronger, weaker):
-                # Mutual entailment (equivalent operands): keep the first of the two only.
-                if not (entails(weaker, stronger) and i < j):
-                    redundant = True
-                    break
+            # Of two equivalent operands (mutual entailment) only the first is kept.
+            if entails(stronger, weaker) and not (entails(weaker, stronger) and i < j):
+                redundant = True
+                break
         if not redundant:
             kept.append(f)
     return kept

@@ -55,7 +55,7 @@ def _progress(f: Formula, label: Label) -> Formula:
     op = f.op
     if op == PROP:
         return TRUE if f.name in label else FALSE
-    if op == TRUE_OP or op == FALSE_OP:
+    if op in (TRUE_OP, FALSE_OP):
         return f
     if op == NOT:
         return Not(progress(f.args[0], label))

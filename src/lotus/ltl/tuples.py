@@ -41,7 +41,9 @@ def _from_tuple(task: Any, where: str) -> Formula:
         except ValueError as error:
             raise ValueError(f"{where}: {error}") from None
     if not isinstance(task, tuple | list) or not task or not isinstance(task[0], str):
-        raise ValueError(f"{where}: expected a string or a tuple (operator, operands...), got {task!r}")
+        raise ValueError(
+            f"{where}: expected a string or a tuple (operator, operands...), got {task!r}"
+        )
     op, operands = task[0], task[1:]
     children = [_from_tuple(c, f"{where}[{i + 1}]") for i, c in enumerate(operands)]
     if op in ("and", "or"):

@@ -1,0 +1,127 @@
+"""The Python API: ``lotus.train(config)`` and ``lotus.load(run_dir)``.
+
+    run = lotus.train({"env": {"tasks": "Eventually_1_5_1_4"}, "encoder": {"name": "rgtn"},
+                       "frames": 200_000, "out": "runs/x"})
+    agent = lotus.load("runs/x")
+    action = agent.act(observation, "F (a & F b)")
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lotus.experiments.config import Config, apply_overrides, load_file, validate
+from lotus.experiments.train import Run
+
+
+def _as_config(config: Config | dict[str, Any] | str | Path | None) -> Config:
+    if config is None:
+        return Config()
+    if isinstance(config, Config):
+        return config
+    if isinstance(config, dict):
+        return Config.from_dict(config)
+    return Config.from_dict(load_file(config))
+
+
+def train(
+    config: Config | dict[str, Any] | str | Path | None = None,
+    overrides: Sequence[str] = (),
+    resume: bool = False,
+) -> Run:
+    """Train an agent and return the finished ``Run`` (``run_dir``, ``config``, ``agent``,
+    ``frames``, ``updates``, ``history``).
+
+    ``config``: a ``Config``, a nested mapping (``{"ppo": {"lr": 1e-3}}``), or a YAML/JSON file.
+    ``overrides``: ``"key=value"`` strings (``"ppo.lr=1e-3"``). ``resume``: continue the run in
+    ``config.out`` from its last checkpoint.
+    """
+    from lotus.experiments.train import train as _train
+
+    cfg = validate(apply_overrides(_as_config(config), list(overrides)))
+    return _train(cfg, resume=resume)
+
+
+class TrainedAgent:
+    """A trained agent loaded from a run folder."""
+
+    def __init__(self, agent, config: Config, run_dir: Path) -> None:
+        self.agent = agent
+        self.config = config
+        self.run_dir = run_dir
+        self._cache = None
+
+    @property
+    def propositions(self) -> tuple[str, ...]:
+        return tuple(self.agent.encoder.vocab.propositions) if hasattr(
+            self.agent.encoder, "vocab") else ()
+
+    def act(self, observation: Any, formula: Any = None, deterministic: bool = False) -> Any:
+        """The action for ``observation`` under task ``formula``.
+
+        ``observation``: one environment observation (``[H, W, C]`` / ``[D]``), a batch of them,
+        or a task-env observation dict ``{"obs", "task"}`` (then ``formula`` may be omitted).
+        ``formula``: a ``Formula``, its text, or one per batch row. One observation gives one
+        action; a batch gives an array.
+        """
+        from lotus.ltl import Formula, parse
+
+        if isinstance(observation, dict):
+            if formula is None:
+                formula = observation["task"]
+            observation = observation["obs"]
+        obs = np.asarray(observation)
+        single = obs.shape == self.agent.obs_shape
+        if single:
+            obs = obs[None]
+        if formula is None:
+            raise ValueError("act() needs a formula (or a task-env observation dict)")
+
+        def formula_id(f: Any) -> int:
+            if isinstance(f, Formula):
+                return f.id
+            if isinstance(f, str):
+                return parse(f).id
+            return int(f)  # already a formula id from a task env
+
+        if isinstance(formula, Formula | str) or np.ndim(formula) == 0:
+            ids = np.full(len(obs), formula_id(formula), dtype=np.int64)
+        else:
+            ids = np.fromiter((formula_id(f) for f in formula), dtype=np.int64)
+        if len(ids) != len(obs):
+            raise ValueError(f"act(): {len(obs)} observations but {len(ids)} formulas")
+        actions = self.agent.act(obs, ids, deterministic=deterministic)
+        if single:
+            action = actions[0]
+            return action.item() if action.ndim == 0 else action
+        return actions
+
+    def evaluate(self, tasks: str | None = None, episodes: int = 100, **kwargs: Any) -> dict:
+        from lotus.experiments.evaluate import evaluate
+
+        return evaluate(self.agent, self.config, tasks=tasks, episodes=episodes, **kwargs)
+
+    def __repr__(self) -> str:
+        return (f"TrainedAgent({str(self.run_dir)!r}, encoder={self.config.encoder.name!r}, "
+                f"tasks={self.config.env.tasks!r})")
+
+
+def load(run_dir: str | Path, device: str = "cpu") -> TrainedAgent:
+    """The agent of a run folder (its last checkpoint), ready to ``act``."""
+    from lotus.experiments import checkpoint as ckpt
+    from lotus.experiments.train import build_agent
+
+    run_dir = Path(run_dir)
+    state = ckpt.load(run_dir / ckpt.CHECKPOINT, map_location=device)
+    cfg = Config.from_dict(state["config"])
+    cfg.device = device
+    import torch
+
+    agent = build_agent(cfg, state["agent_spec"], torch.device(device))
+    agent.load_state_dict(state["model"])
+    agent.eval()
+    return TrainedAgent(agent, cfg, run_dir)

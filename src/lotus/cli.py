@@ -1,0 +1,75 @@
+"""The ``lotus`` command line: ``lotus tasks | train | eval | play``.
+
+User mistakes (a bad formula, an unknown sampler, a bad config key) print one clear line on stderr
+and exit with status 2; no traceback (set ``LOTUS_DEBUG=1`` to see one).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Callable, Sequence
+
+from lotus.cli_tasks import add_tasks_parser
+
+
+class UserError(Exception):
+    """An error caused by the command's input; shown as one line, without a traceback."""
+
+
+def _delegate(module: str, function: str) -> Callable[[Sequence[str]], int | None]:
+    # Heavy commands import torch; load them only when asked for, so `lotus tasks` starts fast.
+    def run(argv: Sequence[str]) -> int | None:
+        import importlib
+
+        return getattr(importlib.import_module(module), function)(list(argv))
+
+    return run
+
+
+_DELEGATED = {
+    "train": ("lotus.experiments.commands", "train_main", "train an agent (see `lotus train -h`)"),
+    "eval": ("lotus.experiments.commands", "eval_main", "evaluate a run (see `lotus eval -h`)"),
+    "play": ("lotus.play", "main", "step LetterWorld by keyboard"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="lotus", description="Reinforcement learning guided by co-safe LTL tasks."
+    )
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    add_tasks_parser(commands)
+    for name, (_, _, help_text) in _DELEGATED.items():
+        sub = commands.add_parser(name, help=help_text, add_help=False)
+        sub.add_argument("rest", nargs=argparse.REMAINDER)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    if argv and argv[0] in _DELEGATED:
+        module, function, _ = _DELEGATED[argv[0]]
+        runner = _delegate(module, function)
+        rest = argv[1:]
+    else:
+        args = parser.parse_args(argv)
+        runner, rest = args.handler, args
+    try:
+        code = runner(rest)
+    except (ValueError, KeyError, FileNotFoundError, UserError) as error:
+        if os.environ.get("LOTUS_DEBUG"):  # developers want the traceback
+            raise
+        message = str(error).strip() or type(error).__name__
+        first, *more = message.splitlines()
+        print(f"lotus: error: {first}", file=sys.stderr)
+        for line in more:  # a parser error's caret lines belong with it
+            print(f"  {line}", file=sys.stderr)
+        return 2
+    return int(code or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

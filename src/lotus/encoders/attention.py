@@ -1,0 +1,141 @@
+"""RGTN's two attention views (LOTUS §III-C) as PyG message-passing layers, plus the dense variant
+its MHA ablation compares against.
+
+All three return per-NODE messages ``sum_{e -> i} alpha_e v_e``: the paper's per-edge messages
+``h~_e = W_cat[m_rel_e || m_head_e]`` summed over a node's neighbours equal ``W_cat`` applied to
+the per-node sums (W_cat is linear and bias-free), and per-node sums let MHA use a different edge
+set (``mha="all"``) than MRA.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import Tensor, nn
+from torch_geometric.nn import MessagePassing
+from torch_geometric.utils import softmax, to_dense_batch
+
+MRA_PARAMS = ("typed", "shared", "fixed")
+
+
+class MultiRelationAttention(MessagePassing):
+    """Multi-Relation Attention: for edge type ``r``, ``q^r = W_Q^r h``, ``k^r``, ``v^r`` likewise,
+    and ``alpha_e = softmax(q^r_i . k^r_j / sqrt(d))`` over target ``i``'s incoming edges OF TYPE r.
+
+    ``params``: ``"typed"`` (one learnable W_{Q,K,V}^r per type, the paper's MRA), ``"shared"``
+    (one W_{Q,K,V} for all types: RGTN_msg), ``"fixed"`` (per-type but frozen at their random
+    initialisation, stored as a buffer: RGTN_fixed). Softmax groups stay per (target, type) in
+    all three, so each ablation changes only the parameters.
+    """
+
+    def __init__(self, channels: int, num_relations: int, params: str = "typed") -> None:
+        super().__init__(aggr="add", node_dim=0)
+        if params not in MRA_PARAMS:
+            raise ValueError(f"mra: expected one of {list(MRA_PARAMS)}, got {params!r}")
+        self.channels, self.num_relations, self.params = channels, num_relations, params
+        self.sets = 1 if params == "shared" else num_relations
+        weight = torch.empty(3 * self.sets * channels, channels)
+        for chunk in weight.split(channels):  # Glorot per (Q|K|V, type) block, as nn.Linear would
+            nn.init.xavier_uniform_(chunk)
+        if params == "fixed":
+            self.register_buffer("weight", weight)
+        else:
+            self.weight = nn.Parameter(weight)
+        self.scale = 1.0 / math.sqrt(channels)
+        self.last_attention: Tensor | None = None
+        self.keep_attention = False
+
+    def forward(self, x: Tensor, edge_index: Tensor, edge_type: Tensor) -> Tensor:
+        n, c, s = x.shape[0], self.channels, self.sets
+        # One matmul gives every node's q/k/v under every type; each edge then picks its own row.
+        qkv = (x @ self.weight.t()).view(n * 3 * s, c)
+        rel = edge_type if s > 1 else torch.zeros_like(edge_type)
+        src, dst = edge_index
+        q_e = qkv[(dst * 3 + 0) * s + rel]
+        k_e = qkv[(src * 3 + 1) * s + rel]
+        v_e = qkv[(src * 3 + 2) * s + rel]
+        group = dst * self.num_relations + edge_type
+        return self.propagate(edge_index, q_e=q_e, k_e=k_e, v_e=v_e, group=group,
+                              num_groups=n * self.num_relations, size=(n, n))
+
+    def message(self, q_e: Tensor, k_e: Tensor, v_e: Tensor, group: Tensor,
+                num_groups: int) -> Tensor:
+        alpha = softmax((q_e * k_e).sum(-1) * self.scale, group, num_nodes=num_groups)
+        if self.keep_attention:
+            self.last_attention = alpha.detach()
+        return alpha.unsqueeze(-1) * v_e
+
+
+class EdgeAttention(MessagePassing):
+    """Multi-Head Attention over a node's incoming edges: per head ``alpha_e = softmax(q_i . k_j /
+    sqrt(d_h))`` over all of ``i``'s incoming edges (any type), heads concatenated and projected
+    by ``W_h``. Given the complete graph of each formula it is attention over all nodes
+    (RGTN_all)."""
+
+    def __init__(self, channels: int, heads: int) -> None:
+        super().__init__(aggr="add", node_dim=0)
+        if channels % heads:
+            raise ValueError(f"heads: {heads} does not divide hidden_dim {channels}")
+        self.heads, self.head_dim = heads, channels // heads
+        self.qkv = nn.Linear(channels, 3 * channels, bias=False)
+        self.w_h = nn.Linear(channels, channels, bias=False)
+        self.scale = 1.0 / math.sqrt(self.head_dim)
+        self.last_attention: Tensor | None = None
+        self.keep_attention = False
+
+    def forward(self, x: Tensor, edge_index: Tensor) -> Tensor:
+        n = x.shape[0]
+        q, k, v = self.qkv(x).view(n, 3, self.heads, self.head_dim).unbind(1)
+        out = self.propagate(edge_index, q=q, k=k, v=v, size=(n, n))
+        return self.w_h(out.reshape(n, -1))
+
+    def message(self, q_i: Tensor, k_j: Tensor, v_j: Tensor, index: Tensor,
+                ptr: Tensor | None, size_i: int | None) -> Tensor:
+        alpha = softmax((q_i * k_j).sum(-1) * self.scale, index, ptr, size_i)  # [E, heads]
+        if self.keep_attention:
+            self.last_attention = alpha.detach()
+        return alpha.unsqueeze(-1) * v_j
+
+
+class SequenceAttention(nn.Module):
+    """A standard Transformer MHA (RGTN_stand): each formula's nodes as the prefix-order token
+    sequence with sinusoidal positions, ``nn.MultiheadAttention`` over it, no graph edges."""
+
+    def __init__(self, channels: int, heads: int) -> None:
+        super().__init__()
+        if channels % heads:
+            raise ValueError(f"heads: {heads} does not divide hidden_dim {channels}")
+        self.attn = nn.MultiheadAttention(channels, heads, bias=False, batch_first=True)
+
+    def forward(self, x: Tensor, node_graph: Tensor) -> Tensor:
+        dense, mask = to_dense_batch(x, node_graph)  # nodes are contiguous per graph, prefix order
+        dense = dense + sinusoid(dense.shape[1], dense.shape[2], x)
+        out, _ = self.attn(dense, dense, dense, key_padding_mask=~mask, need_weights=False)
+        return out[mask]
+
+
+def sinusoid(length: int, channels: int, like: Tensor) -> Tensor:
+    """Vaswani et al.'s fixed positional encoding, ``[length, channels]`` (no parameters, so no
+    maximum formula length)."""
+    pos = torch.arange(length, device=like.device, dtype=like.dtype).unsqueeze(1)
+    freq = torch.exp(torch.arange(0, channels, 2, device=like.device, dtype=like.dtype)
+                     * (-math.log(10000.0) / channels))
+    table = like.new_zeros(length, channels)
+    table[:, 0::2] = torch.sin(pos * freq)
+    table[:, 1::2] = torch.cos(pos * freq[: channels // 2])
+    return table
+
+
+def complete_graph_edges(node_graph: Tensor) -> Tensor:
+    """``[2, sum n_g^2]`` edges between every ordered pair of nodes of the same graph (self
+    included); ``node_graph`` must be sorted, as it is for batched formula graphs."""
+    counts = torch.bincount(node_graph)
+    starts = torch.cumsum(counts, 0) - counts
+    per_target = counts[node_graph]  # each node receives one edge from every node of its graph
+    dst = torch.repeat_interleave(torch.arange(node_graph.shape[0], device=node_graph.device),
+                                  per_target)
+    first = torch.cumsum(per_target, 0) - per_target
+    offset = torch.arange(dst.shape[0], device=dst.device) - first[dst]
+    src = starts[node_graph[dst]] + offset
+    return torch.stack([src, dst])

@@ -1,0 +1,157 @@
+"""RGTN, the Relational Graph Transformer Network of LOTUS (§III-C, eq. 2), with every architecture
+ablation of Tables VIII-X as a constructor option.
+
+One RGTL, in the pre-LN form the text describes ("LN before each sub-layer, residual after each
+block"; eq. 2's ``LN(h) + h`` is read as that):
+
+    x   = LN(h)
+    h~  = fuse(MRA(x), MHA(x))                 fuse = W_cat[m_rel || m_head] by default
+    h'  = h + sigma(W_0 x + h~)                 h~ already sums the neighbours' messages
+    h'' = h' + MLP(LN(h'))
+
+and after the last layer ``psi = W_out readout(LN(h_L))``.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor, nn
+
+from lotus.encoders.attention import (
+    MRA_PARAMS,
+    EdgeAttention,
+    MultiRelationAttention,
+    SequenceAttention,
+    complete_graph_edges,
+)
+from lotus.encoders.base import (
+    READOUTS,
+    GraphInputs,
+    TaskEncoder,
+    check_choice,
+    check_positive,
+    graph_readout,
+)
+from lotus.ltl.vocabulary import Vocabulary
+
+MRA_CHOICES = ("typed", "shared", "fixed", "none")
+MHA_CHOICES = ("edge", "standard", "all", "none")
+FUSION_CHOICES = ("concat", "add", "weighted")
+
+
+class Fusion(nn.Module):
+    """Combine the two attention views. ``concat`` = ``W_cat[a || b]`` (the paper's), ``add`` =
+    ``W(a + b)``, ``weighted`` = ``W(w_a a + w_b b)`` with ``(w_a, w_b)`` a learnable softmax.
+    With one view ablated it is just ``W a``."""
+
+    def __init__(self, channels: int, mode: str, views: int) -> None:
+        super().__init__()
+        self.mode = mode if views == 2 else "single"
+        width = 2 * channels if self.mode == "concat" else channels
+        # No bias: the per-edge form sums W_cat over neighbours, where a bias would scale with
+        # the degree; W_0 carries the layer's bias instead.
+        self.proj = nn.Linear(width, channels, bias=False)
+        self.logits = nn.Parameter(torch.zeros(2)) if self.mode == "weighted" else None
+
+    def forward(self, a: Tensor | None, b: Tensor | None) -> Tensor:
+        if self.mode == "single":
+            return self.proj(a if a is not None else b)
+        if self.mode == "concat":
+            return self.proj(torch.cat([a, b], dim=-1))
+        if self.mode == "add":
+            return self.proj(a + b)
+        w = torch.softmax(self.logits, 0)
+        return self.proj(w[0] * a + w[1] * b)
+
+
+class RGTLayer(nn.Module):
+    """One Relational Graph Transformer layer (see the module docstring)."""
+
+    def __init__(self, channels: int, heads: int, num_relations: int, mra: str = "typed",
+                 mha: str = "edge", fusion: str = "concat", residual: bool = True,
+                 mlp_ratio: int = 2) -> None:
+        super().__init__()
+        if mra == "none" and mha == "none":
+            raise ValueError("mra and mha cannot both be 'none': the layer would see no neighbours")
+        self.mha_kind, self.residual = mha, residual
+        self.norm_attn = nn.LayerNorm(channels)
+        self.mra = (MultiRelationAttention(channels, num_relations, mra)
+                    if mra in MRA_PARAMS else None)
+        if mha in ("edge", "all"):
+            self.mha: nn.Module | None = EdgeAttention(channels, heads)
+        elif mha == "standard":
+            self.mha = SequenceAttention(channels, heads)
+        else:
+            self.mha = None
+        self.fuse = Fusion(channels, fusion, int(self.mra is not None) + int(self.mha is not None))
+        self.w0 = nn.Linear(channels, channels)
+        self.act = nn.ReLU()
+        self.norm_mlp = nn.LayerNorm(channels)
+        self.mlp = nn.Sequential(nn.Linear(channels, mlp_ratio * channels), nn.GELU(),
+                                 nn.Linear(mlp_ratio * channels, channels))
+
+    def forward(self, h: Tensor, graph: GraphInputs, all_edges: Tensor | None = None) -> Tensor:
+        x = self.norm_attn(h)
+        m_rel = self.mra(x, graph.edge_index, graph.edge_type) if self.mra is not None else None
+        if self.mha is None:
+            m_head = None
+        elif self.mha_kind == "edge":
+            m_head = self.mha(x, graph.edge_index)
+        elif self.mha_kind == "all":
+            m_head = self.mha(x, all_edges)
+        else:
+            m_head = self.mha(x, graph.node_graph)
+        update = self.act(self.w0(x) + self.fuse(m_rel, m_head))
+        h = h + update if self.residual else update
+        update = self.mlp(self.norm_mlp(h))
+        return h + update if self.residual else update
+
+
+class RGTN(TaskEncoder):
+    """Relational Graph Transformer Network over formula graphs.
+
+    Defaults: ``hidden_dim=64`` (T2TL's d_model; 4 heads of 16), ``num_layers=6`` (with edges
+    child -> parent, a root read-out sees only ``num_layers`` hops: 6 reaches the current subgoal
+    of every conjunct of LetterWorld's i.i.d. tasks, e.g. the 4th conjunct's ``F (a | b)`` sits 6
+    hops down), ``output_dim=32`` (LTL2Action's task embedding size, so the agent heads match).
+
+    Ablations (LOTUS Tables VIII-X): ``mra`` typed | shared (RGTN_msg) | fixed | none;
+    ``mha`` edge | standard (RGTN_stand) | all (RGTN_all) | none; ``fusion`` concat | add |
+    weighted; ``residual=False``. ``readout`` root | mean.
+    """
+
+    input_kind = "graph"
+
+    def __init__(self, vocab: Vocabulary, *, hidden_dim: int = 64, output_dim: int = 32,
+                 num_layers: int = 6, heads: int = 4, mra: str = "typed", mha: str = "edge",
+                 fusion: str = "concat", residual: bool = True, readout: str = "root",
+                 mlp_ratio: int = 2) -> None:
+        check_positive(hidden_dim=hidden_dim, output_dim=output_dim, num_layers=num_layers,
+                       heads=heads, mlp_ratio=mlp_ratio)
+        check_choice("mra", mra, MRA_CHOICES)
+        check_choice("mha", mha, MHA_CHOICES)
+        check_choice("fusion", fusion, FUSION_CHOICES)
+        check_choice("readout", readout, READOUTS)
+        check_choice("residual", residual, (True, False))
+        super().__init__(vocab, output_dim)
+        self.readout_kind, self.mha_kind = readout, mha
+        self.embed = nn.Embedding(len(vocab), hidden_dim)
+        self.layers = nn.ModuleList(
+            RGTLayer(hidden_dim, heads, self.num_edge_types, mra, mha, fusion, residual, mlp_ratio)
+            for _ in range(num_layers)
+        )
+        self.norm_out = nn.LayerNorm(hidden_dim)
+        self.out = nn.Linear(hidden_dim, output_dim)
+
+    def forward(self, inputs: GraphInputs) -> Tensor:
+        h = self.embed(inputs.x)
+        all_edges = complete_graph_edges(inputs.node_graph) if self.mha_kind == "all" else None
+        for layer in self.layers:
+            h = layer(h, inputs, all_edges)
+        return self.out(graph_readout(self.norm_out(h), inputs, self.readout_kind))
+
+    def keep_attention(self, keep: bool = True) -> None:
+        """Store each attention layer's last weights in ``.last_attention`` (for inspection)."""
+        for module in self.modules():
+            if hasattr(module, "keep_attention") and not callable(module.keep_attention):
+                module.keep_attention = keep

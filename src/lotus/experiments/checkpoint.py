@@ -1,0 +1,110 @@
+"""Checkpoints: everything a killed run needs to continue as if it had never stopped.
+
+A checkpoint holds the model and optimiser state, the python / numpy / torch RNG states (and the
+minibatch shuffling generator), the pickled batched environment (its maps, RNG, step counters and
+current tasks: formulas pickle by structure, so they survive a new process), the current observation
+(tasks stored as formulas, not process-local ids), the frame/update counters and the config.
+
+Written atomically: to a temporary file in the same folder, flushed to disk, then renamed over the
+old one, so a kill at any moment leaves either the previous or the new checkpoint, never half.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import pickle
+import random
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from lotus.ltl import formula_by_id
+from lotus.ltl.formula import Formula
+
+CHECKPOINT = "checkpoint.pt"
+FORMAT_VERSION = 1
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def save(path: str | Path, state: dict[str, Any]) -> None:
+    buffer = io.BytesIO()
+    torch.save({"format": FORMAT_VERSION, **state}, buffer)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def load(path: str | Path, map_location: str | torch.device = "cpu") -> dict[str, Any]:
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no checkpoint at {path}")
+    # Our own file: it holds pickled environments and gym spaces, so weights_only cannot be used.
+    state = torch.load(path, map_location=map_location, weights_only=False)
+    if state.get("format") != FORMAT_VERSION:
+        raise ValueError(f"{path}: checkpoint format {state.get('format')!r}, "
+                         f"expected {FORMAT_VERSION}")
+    return state
+
+
+# --------------------------------------------------------------------------- pieces
+
+
+def rng_state() -> dict[str, Any]:
+    state = {"python": random.getstate(), "numpy": np.random.get_state(),
+             "torch": torch.get_rng_state()}
+    if torch.cuda.is_available() and torch.cuda.is_initialized():
+        state["cuda"] = torch.cuda.get_rng_state_all()
+    return state
+
+
+def set_rng_state(state: dict[str, Any]) -> None:
+    random.setstate(state["python"])
+    np.random.set_state(state["numpy"])
+    torch.set_rng_state(state["torch"])
+    if "cuda" in state and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(state["cuda"])
+
+
+def obs_to_portable(obs: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Formula ids are per process; store the formulas themselves."""
+    out = {k: v for k, v in obs.items() if k != "task"}
+    out["task"] = [formula_by_id(int(i)) for i in obs["task"]]
+    return out
+
+
+def obs_from_portable(obs: dict[str, Any]) -> dict[str, np.ndarray]:
+    out = dict(obs)
+    tasks: list[Formula] = obs["task"]
+    out["task"] = np.fromiter((f.id for f in tasks), dtype=np.int64, count=len(tasks))
+    return out
+
+
+def env_state(env: Any) -> bytes:
+    """An environment that can say what its state is does; otherwise the object is pickled."""
+    if hasattr(env, "get_state"):
+        return pickle.dumps(("state", env.get_state()))
+    return pickle.dumps(("object", env))
+
+
+def restore_env(env: Any, blob: bytes) -> Any:
+    kind, payload = pickle.loads(blob)
+    if kind == "state":
+        env.set_state(payload)
+        return env
+    return payload

@@ -1,0 +1,300 @@
+"""Run configuration: nested dataclasses, loaded from YAML/JSON and ``key=value`` overrides.
+
+Keys are dotted paths (``ppo.lr=1e-3``, ``env.num_envs=8``, ``encoder.options.hidden=64``).
+Unknown keys and values of the wrong type are errors that name the key (``ConfigError``, a
+``ValueError``, so the CLI prints one line). The defaults are the published LetterWorld settings.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from lotus.rl.ppo import PPOConfig
+
+
+class ConfigError(ValueError):
+    """A config key that does not exist or a value of the wrong type."""
+
+
+@dataclass
+class EnvConfig:
+    name: str = "letterworld"
+    tasks: str = "Eventually_1_5_1_4"  # a sampler name, or one formula (a fixed task)
+    num_envs: int = 16
+    options: dict[str, Any] = field(default_factory=dict)  # passed to the environment factory
+
+
+@dataclass
+class EncoderConfig:
+    name: str = "rgtn"
+    options: dict[str, Any] = field(default_factory=dict)  # passed to lotus.encoders.make
+
+
+@dataclass
+class AgentConfig:
+    obs_net: str = "auto"  # auto | cnn | mlp
+    actor_hidden: list[int] = field(default_factory=lambda: [64, 64, 64])
+    critic_hidden: list[int] = field(default_factory=lambda: [64, 64])
+    task_grad: str = "rl"  # which losses reach the encoder: rl | none
+
+
+@dataclass
+class LogConfig:
+    interval: int = 1  # updates between CSV/TensorBoard rows
+    tensorboard: bool = True
+    progress: bool = True  # the terminal progress bar
+
+
+@dataclass
+class Config:
+    env: EnvConfig = field(default_factory=EnvConfig)
+    encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    agent: AgentConfig = field(default_factory=AgentConfig)
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    log: LogConfig = field(default_factory=LogConfig)
+    frames: int = 20_000_000
+    seed: int = 1
+    out: str | None = None  # run folder; default runs/<env>-<encoder>-<tasks>-s<seed>
+    device: str = "cpu"  # cpu | cuda | cuda:N
+    threads: int = 0  # torch CPU threads; 0 = one per core
+    checkpoint_every: int = 50  # updates between checkpoints (one is always written at the end)
+    deterministic: bool = False  # torch.use_deterministic_algorithms (slower on cuda)
+
+    # ---------------------------------------------------------------- conversion
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Config:
+        cfg = cls()
+        update(cfg, data)
+        return cfg
+
+    def run_dir(self) -> Path:
+        if self.out:
+            return Path(self.out)
+        tasks = "".join(c if c.isalnum() or c in "_-" else "_" for c in self.env.tasks)[:40]
+        return Path("runs") / f"{self.env.name}-{self.encoder.name}-{tasks}-s{self.seed}"
+
+
+# --------------------------------------------------------------------------- validation
+
+
+def _type_name(tp: Any) -> str:
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in typing.get_args(tp))
+    if origin is list:
+        return f"a list of {_type_name(typing.get_args(tp)[0])}"
+    if origin is dict or tp is dict:
+        return "a mapping"
+    return {int: "an integer", float: "a number", bool: "true/false", str: "a string",
+            type(None): "null"}.get(tp, str(tp))
+
+
+def _coerce(key: str, value: Any, tp: Any) -> Any:
+    """``value`` as type ``tp``; strings (from the command line) are parsed."""
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(tp)
+        if value is None or (isinstance(value, str) and value.lower() in ("null", "none")):
+            if type(None) in args:
+                return None
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _coerce(key, value, arg)
+            except ConfigError:
+                pass
+        raise _bad(key, value, tp)
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, str) and value.lower() in ("true", "yes", "on", "1"):
+            return True
+        if isinstance(value, str) and value.lower() in ("false", "no", "off", "0"):
+            return False
+        raise _bad(key, value, tp)
+    if tp is int:
+        if isinstance(value, bool):
+            raise _bad(key, value, tp)
+        if isinstance(value, int):
+            return value
+        try:  # "2e6" frames
+            number = float(value)
+        except (TypeError, ValueError):
+            raise _bad(key, value, tp) from None
+        if number != int(number):
+            raise _bad(key, value, tp)
+        return int(number)
+    if tp is float:
+        if isinstance(value, bool):
+            raise _bad(key, value, tp)
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            raise _bad(key, value, tp) from None
+    if tp is str:
+        if isinstance(value, str):
+            return value
+        raise _bad(key, value, tp)
+    if origin is list:
+        (item,) = typing.get_args(tp)
+        if isinstance(value, str):
+            text = value.strip().strip("[]")
+            value = [v.strip() for v in text.split(",") if v.strip()]
+        if not isinstance(value, list | tuple):
+            raise _bad(key, value, tp)
+        return [_coerce(f"{key}[{i}]", v, item) for i, v in enumerate(value)]
+    if origin is dict or tp is dict:
+        if isinstance(value, str):
+            value = _parse_scalar(value)
+        if not isinstance(value, dict):
+            raise _bad(key, value, tp)
+        return dict(value)
+    raise ConfigError(f"config key {key!r}: unsupported type {tp}")
+
+
+def _bad(key: str, value: Any, tp: Any) -> ConfigError:
+    return ConfigError(f"config key {key!r}: expected {_type_name(tp)}, got {value!r}")
+
+
+def _parse_scalar(text: str) -> Any:
+    """A command-line value for a free-form option (``encoder.options.x=...``): YAML syntax."""
+    import yaml
+
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+    if isinstance(value, str):  # YAML 1.1 reads "3e-4" as a string
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
+
+
+def _set(obj: Any, path: list[str], value: Any, full: str) -> None:
+    name, rest = path[0], path[1:]
+    if isinstance(obj, dict):  # free-form options: any key, values as given
+        if rest:
+            obj = obj.setdefault(name, {})
+            if not isinstance(obj, dict):
+                raise ConfigError(f"config key {full!r}: {name!r} is not a mapping")
+            _set(obj, rest, value, full)
+        else:
+            obj[name] = _parse_scalar(value) if isinstance(value, str) else value
+        return
+    fields = {f.name: f for f in dataclasses.fields(obj)}
+    if name not in fields:
+        prefix = full[: len(full) - len(".".join(path))]
+        known = ", ".join(prefix + f for f in fields)
+        raise ConfigError(f"unknown config key {full!r} (known: {known})")
+    hints = typing.get_type_hints(type(obj))
+    current = getattr(obj, name)
+    if dataclasses.is_dataclass(current):
+        if rest:
+            _set(current, rest, value, full)
+        elif isinstance(value, dict):
+            update(current, value, prefix=full + ".")
+        else:
+            raise ConfigError(f"config key {full!r}: expected a mapping, got {value!r}")
+        return
+    if rest:
+        if isinstance(current, dict):
+            _set(current, rest, value, full)
+            return
+        raise ConfigError(f"unknown config key {full!r} ({full[: -len('.'.join(rest)) - 1]!r} "
+                          "has no sub-keys)")
+    setattr(obj, name, _coerce(full, value, hints[name]))
+
+
+def update(cfg: Any, data: dict[str, Any], prefix: str = "") -> None:
+    """Merge a nested mapping (from a file) into ``cfg`` in place, checking every key."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"config {prefix or 'file'}: expected a mapping, got {data!r}")
+    for key, value in data.items():
+        full = prefix + str(key)
+        _set(cfg, [str(key)], value, full)
+
+
+def apply_overrides(cfg: Config, overrides: list[str]) -> Config:
+    """Apply ``key=value`` strings in order."""
+    for item in overrides:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"override {item!r}: expected key=value")
+        _set(cfg, key.strip().split("."), value.strip(), key.strip())
+    return cfg
+
+
+def load_file(path: str | Path) -> dict[str, Any]:
+    """A YAML (``.yaml``/``.yml``) or JSON config file as a nested mapping."""
+    path = Path(path)
+    text = path.read_text()
+    if path.suffix.lower() == ".json":
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as error:
+            raise ConfigError(f"{path}: invalid JSON: {error}") from None
+    else:
+        import yaml
+
+        try:
+            data = yaml.safe_load(text) or {}
+        except yaml.YAMLError as error:
+            raise ConfigError(f"{path}: invalid YAML: {error}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: a config file holds a mapping of keys, got {type(data).__name__}")
+    return data
+
+
+def validate(cfg: Config) -> Config:
+    """Range checks the types cannot express."""
+    positive = {
+        "env.num_envs": cfg.env.num_envs, "ppo.num_steps": cfg.ppo.num_steps,
+        "ppo.epochs": cfg.ppo.epochs, "ppo.batch_size": cfg.ppo.batch_size,
+        "frames": cfg.frames, "log.interval": cfg.log.interval,
+        "checkpoint_every": cfg.checkpoint_every,
+    }
+    for key, value in positive.items():
+        if value <= 0:
+            raise ConfigError(f"config key {key!r}: expected a positive integer, got {value}")
+    for key, value in {"ppo.gamma": cfg.ppo.gamma, "ppo.gae_lambda": cfg.ppo.gae_lambda}.items():
+        if not 0.0 <= value <= 1.0:
+            raise ConfigError(f"config key {key!r}: expected a number in [0, 1], got {value}")
+    if cfg.ppo.lr <= 0:
+        raise ConfigError(f"config key 'ppo.lr': expected a positive number, got {cfg.ppo.lr}")
+    if cfg.threads < 0:
+        raise ConfigError(f"config key 'threads': expected 0 (auto) or more, got {cfg.threads}")
+    if not (cfg.device == "cpu" or cfg.device.startswith("cuda")):
+        raise ConfigError(f"config key 'device': expected cpu, cuda or cuda:N, got {cfg.device!r}")
+    return cfg
+
+
+def resolve(file: str | Path | None = None, overrides: list[str] | None = None,
+            **flags: Any) -> Config:
+    """Defaults ← config file ← ``flags`` (dotted keys, ``None`` = not given) ← overrides."""
+    cfg = Config()
+    if file is not None:
+        update(cfg, load_file(file))
+    for key, value in flags.items():
+        if value is not None:
+            _set(cfg, key.split("."), value, key)
+    apply_overrides(cfg, list(overrides or []))
+    return validate(cfg)
+
+
+def save(cfg: Config, path: str | Path) -> None:
+    import yaml
+
+    Path(path).write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))

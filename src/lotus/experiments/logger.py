@@ -1,0 +1,148 @@
+"""Training logs: a CSV file, TensorBoard scalars and a terminal progress bar.
+
+One row per logged update. Resuming truncates rows past the checkpoint, so the CSV of a resumed run
+reads like the uninterrupted one (wall-clock columns aside).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+import warnings
+from collections import deque
+from pathlib import Path
+from typing import Any
+
+COLUMNS = (
+    "update", "frames", "time", "fps", "episodes", "return", "success_rate", "episode_length",
+    "loss", "policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac", "grad_norm",
+    "explained_variance",
+)
+
+
+class Logger:
+    def __init__(
+        self,
+        run_dir: str | Path,
+        total_frames: int,
+        tensorboard: bool = True,
+        progress: bool = True,
+        resume_update: int | None = None,
+        start_frames: int = 0,
+        window: int = 100,
+    ) -> None:
+        self.run_dir = Path(run_dir)
+        self.path = self.run_dir / "progress.csv"
+        self.recent: deque[tuple[float, float, float]] = deque(maxlen=window)  # ret, success, len
+        extra: list[str] = []
+        if resume_update is not None and self.path.exists():
+            rows = _read_rows(self.path)
+            kept = [r for r in rows if int(r["update"]) <= resume_update]
+            extra = [k for k in (rows[0].keys() if rows else ()) if k not in COLUMNS]
+            self._file = self.path.open("w", newline="")
+            self._columns = list(COLUMNS) + extra
+            self._writer = csv.DictWriter(self._file, fieldnames=self._columns, extrasaction="ignore")
+            self._writer.writeheader()
+            self._writer.writerows(kept)
+            self._header_written = True
+        else:
+            self._file = self.path.open("w", newline="")
+            self._columns = list(COLUMNS)
+            self._writer = None
+            self._header_written = False
+
+        self.tb = None
+        if tensorboard:
+            try:
+                from torch.utils.tensorboard import SummaryWriter
+
+                self.tb = SummaryWriter(str(self.run_dir / "tb"), purge_step=start_frames or None)
+            except ImportError:
+                warnings.warn("tensorboard is not installed: no TensorBoard logs (pip install "
+                              "tensorboard)", stacklevel=2)
+        self.bar = None
+        if progress:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total_frames, initial=start_frames, unit="f", unit_scale=True,
+                            dynamic_ncols=True, file=sys.stderr, desc="train")
+
+    def state(self) -> list[tuple[float, float, float]]:
+        return list(self.recent)
+
+    def load_state(self, recent: list[tuple[float, float, float]]) -> None:
+        self.recent.clear()
+        self.recent.extend(recent)
+
+    def add_episodes(self, episodes: list[Any]) -> None:
+        for e in episodes:
+            self.recent.append((e.ret, float(e.success), float(e.length)))
+
+    def episode_means(self) -> dict[str, float]:
+        if not self.recent:
+            return {"return": math.nan, "success_rate": math.nan, "episode_length": math.nan}
+        n = len(self.recent)
+        return {
+            "return": sum(r[0] for r in self.recent) / n,
+            "success_rate": sum(r[1] for r in self.recent) / n,
+            "episode_length": sum(r[2] for r in self.recent) / n,
+        }
+
+    def log(self, row: dict[str, float]) -> None:
+        """Write one row (CSV + TensorBoard, x-axis = frames)."""
+        if self._writer is None or not self._header_written:
+            self._columns += [k for k in row if k not in self._columns]
+            self._writer = csv.DictWriter(self._file, fieldnames=self._columns, extrasaction="ignore")
+            self._writer.writeheader()
+            self._header_written = True
+        self._writer.writerow({k: _fmt(row.get(k, "")) for k in self._columns})
+        self._file.flush()
+        if self.tb is not None:
+            step = int(row["frames"])
+            for key, value in row.items():
+                if key in ("update", "frames") or not isinstance(value, int | float):
+                    continue
+                if not math.isnan(value):
+                    group = "charts" if key in ("return", "success_rate", "episode_length",
+                                                "fps") else "losses"
+                    self.tb.add_scalar(f"{group}/{key}", value, step)
+
+    def progress(self, frames: int, fps: float) -> None:
+        if self.bar is None:
+            return
+        self.bar.n = frames
+        means = self.episode_means()
+        postfix = {"fps": f"{fps:,.0f}"}
+        if not math.isnan(means["success_rate"]):
+            postfix["success"] = f"{means['success_rate']:.2f}"
+            postfix["return"] = f"{means['return']:.2f}"
+        self.bar.set_postfix(postfix, refresh=False)
+        self.bar.refresh()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+        if self.tb is not None:
+            self.tb.flush()
+            self.tb.close()
+        self._file.close()
+
+
+def _fmt(value: Any) -> Any:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return value
+
+
+def _read_rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def read_csv(path: str | Path) -> list[dict[str, float]]:
+    """The progress CSV as a list of rows of floats."""
+    out = []
+    for row in _read_rows(Path(path)):
+        out.append({k: float(v) if v not in ("", None) else math.nan for k, v in row.items()})
+    return out

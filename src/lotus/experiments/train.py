@@ -1,0 +1,225 @@
+"""One training run: build the env, encoder and agent from a config; PPO until ``frames``;
+log, checkpoint, and resume.
+
+Resuming (``resume=True``) continues from ``<run>/checkpoint.pt``. For the same seed the resumed
+run is bit-identical to an uninterrupted one on the CPU: the checkpoint has the weights, Adam's
+moments, every RNG, the pickled environment (maps, RNG, step counters, current tasks) and the
+current observation, and checkpoints are only taken between updates, where the rollout buffer and
+the embedding cache are empty. What is NOT reproduced: wall-clock columns (``time``, ``fps``) and
+TensorBoard event files (new events are appended; ``purge_step`` hides the overlap). On CUDA,
+bit-identity also needs ``deterministic=true`` (some scatter kernels are non-deterministic).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import random
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from lotus.experiments import checkpoint as ckpt
+from lotus.experiments.config import Config, ConfigError, save, validate
+from lotus.experiments.logger import Logger, read_csv
+from lotus.rl.agent import Agent
+from lotus.rl.ppo import PPO
+
+# Keys that may change when a run is resumed (they do not change what is learned).
+RESUMABLE_CHANGES = ("frames", "out", "device", "threads", "checkpoint_every", "log")
+
+
+@dataclass
+class Run:
+    """A finished (or resumed-and-finished) training run."""
+
+    run_dir: Path
+    config: Config
+    agent: Agent
+    frames: int
+    updates: int
+    history: list[dict[str, float]] = field(default_factory=list)
+
+    def evaluate(self, tasks: str | None = None, episodes: int = 100, **kwargs: Any) -> dict:
+        """Evaluate the trained agent (see ``lotus.experiments.evaluate.evaluate``)."""
+        from lotus.experiments.evaluate import evaluate
+
+        return evaluate(self.agent, self.config, tasks=tasks, episodes=episodes, **kwargs)
+
+
+# --------------------------------------------------------------------------- building blocks
+
+
+def seed_everything(seed: int) -> None:
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def configure_torch(cfg: Config) -> torch.device:
+    """Thread count and device; called by entry points only, never at import."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    torch.set_num_threads(cfg.threads or max(1, cores or 1))
+    if cfg.deterministic:
+        torch.use_deterministic_algorithms(True, warn_only=True)
+    device = torch.device(cfg.device)
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise ConfigError("config key 'device': cuda was asked for but torch sees no GPU")
+    return device
+
+
+def make_env(cfg: Config, seed: int, tasks: str | None = None, num_envs: int | None = None,
+             **overrides: Any):
+    """The batched task environment of ``cfg.env`` (``tasks``/``num_envs`` override it)."""
+    from lotus import envs
+
+    options = {**cfg.env.options, **overrides}
+    return envs.make(cfg.env.name, num_envs=num_envs or cfg.env.num_envs,
+                     tasks=tasks or cfg.env.tasks, seed=seed, **options)
+
+
+def env_propositions(env) -> tuple[str, ...]:
+    return tuple(env.propositions)
+
+
+def agent_spec(env) -> dict[str, Any]:
+    """What rebuilding the agent needs without an environment (``lotus.load``)."""
+    obs_space = env.single_observation_space["obs"]
+    return {
+        "obs_shape": tuple(int(s) for s in obs_space.shape),
+        "action_space": env.single_action_space,
+        "propositions": env_propositions(env),
+    }
+
+
+def build_agent(cfg: Config, spec: dict[str, Any], device: torch.device) -> Agent:
+    from lotus import encoders
+    from lotus.ltl.vocabulary import Vocabulary
+
+    vocab = Vocabulary(spec["propositions"])
+    encoder = encoders.make(cfg.encoder.name, vocab, **cfg.encoder.options)
+    agent = Agent(spec["obs_shape"], spec["action_space"], encoder, obs_net=cfg.agent.obs_net,
+                  actor_hidden=cfg.agent.actor_hidden, critic_hidden=cfg.agent.critic_hidden,
+                  task_grad=cfg.agent.task_grad)
+    return agent.to(device)
+
+
+# --------------------------------------------------------------------------- checkpoints
+
+
+def checkpoint_state(cfg: Config, ppo: PPO, spec: dict[str, Any], logger: Logger,
+                     elapsed: float) -> dict[str, Any]:
+    return {
+        "config": cfg.to_dict(),
+        "agent_spec": spec,
+        "model": ppo.agent.state_dict(),
+        "optimizer": ppo.optimizer.state_dict(),
+        "rng": ckpt.rng_state(),
+        "shuffle_rng": ppo.shuffle_rng.get_state(),
+        "env": ckpt.env_state(ppo.env),
+        "obs": ckpt.obs_to_portable(ppo.obs),
+        "global_step": ppo.global_step,
+        "updates": ppo.updates,
+        "elapsed": elapsed,
+        "episodes": logger.state(),
+    }
+
+
+def restore(ppo: PPO, state: dict[str, Any]) -> None:
+    ppo.agent.load_state_dict(state["model"])
+    ppo.optimizer.load_state_dict(state["optimizer"])
+    ppo.shuffle_rng.set_state(state["shuffle_rng"])
+    ppo.env = ckpt.restore_env(ppo.env, state["env"])
+    ppo.obs = ckpt.obs_from_portable(state["obs"])
+    ppo.global_step = int(state["global_step"])
+    ppo.updates = int(state["updates"])
+    ckpt.set_rng_state(state["rng"])  # last: building the objects above used the RNGs
+
+
+def _check_resume_config(saved: Config, given: Config) -> Config:
+    """Use the saved config; only keys that do not change learning may differ."""
+    a, b = saved.to_dict(), given.to_dict()
+    changed = [k for k in a if a[k] != b[k] and k not in RESUMABLE_CHANGES]
+    if changed:
+        raise ConfigError(f"--resume: config key {changed[0]!r} differs from the saved run "
+                          f"({a[changed[0]]!r} saved, {b[changed[0]]!r} given)")
+    for key in RESUMABLE_CHANGES:
+        setattr(saved, key, getattr(given, key))
+    return saved
+
+
+# --------------------------------------------------------------------------- the loop
+
+
+def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> Run:
+    """Train per ``cfg``; with ``resume``, continue from the run folder's checkpoint if any.
+
+    ``stop_after``: stop after this many updates in total (tests use it to simulate a killed run;
+    a checkpoint is written at the stop).
+    """
+    validate(cfg)
+    run_dir = cfg.run_dir()
+    checkpoint_path = run_dir / ckpt.CHECKPOINT
+    state = None
+    if resume and checkpoint_path.exists():
+        state = ckpt.load(checkpoint_path)
+        cfg = _check_resume_config(Config.from_dict(state["config"]), cfg)
+    elif checkpoint_path.exists():
+        raise ConfigError(f"{run_dir} already holds a run; pass --resume to continue it or choose "
+                          "another --out")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    save(cfg, run_dir / "config.yaml")
+
+    device = configure_torch(cfg)
+    seed_everything(cfg.seed)
+    env = make_env(cfg, seed=cfg.seed)
+    spec = agent_spec(env)
+    agent = build_agent(cfg, spec, device)
+    ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed)
+    elapsed = 0.0
+    if state is not None:
+        restore(ppo, state)
+        elapsed = float(state["elapsed"])
+    else:
+        ppo.reset(seed=cfg.seed)
+
+    logger = Logger(run_dir, cfg.frames, tensorboard=cfg.log.tensorboard,
+                    progress=cfg.log.progress,
+                    resume_update=ppo.updates if state is not None else None,
+                    start_frames=ppo.global_step)
+    if state is not None:
+        logger.load_state(state["episodes"])
+    def write_checkpoint() -> None:
+        ckpt.save(checkpoint_path, checkpoint_state(cfg, ppo, spec, logger, elapsed))
+
+    try:
+        while ppo.global_step < cfg.frames:
+            if stop_after is not None and ppo.updates >= stop_after:
+                break
+            start = time.perf_counter()
+            episodes = ppo.collect()
+            stats = ppo.update()
+            took = time.perf_counter() - start
+            elapsed += took
+            logger.add_episodes(episodes)
+            fps = cfg.ppo.num_steps * ppo.num_envs / took
+            if ppo.updates % cfg.log.interval == 0:
+                row = {"update": ppo.updates, "frames": ppo.global_step, "time": elapsed,
+                       "fps": fps, "episodes": len(episodes), **logger.episode_means(), **stats}
+                logger.log(row)
+            logger.progress(ppo.global_step, fps)
+            if ppo.updates % cfg.checkpoint_every == 0:
+                write_checkpoint()
+        write_checkpoint()
+    finally:
+        logger.close()
+    # The CSV covers the whole run, also the part before a resume.
+    return Run(run_dir, cfg, agent, ppo.global_step, ppo.updates, read_csv(logger.path))
+
+
+def updates_for(cfg: Config) -> int:
+    return math.ceil(cfg.frames / (cfg.env.num_envs * cfg.ppo.num_steps))

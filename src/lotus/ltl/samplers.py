@@ -1,0 +1,280 @@
+"""Random co-safe LTL tasks, named as in LTL2Action.
+
+Families (the numbers are inclusive ranges, drawn uniformly):
+
+- ``Until_a_b_c_d`` (avoidance): ``c..d`` conjuncts, each of depth ``a..b``; depth 1 is ``!p U q``,
+  depth k is ``!p U (q & <depth k-1>)``; all propositions of one formula are distinct.
+- ``Eventually_a_b_c_d`` (partially ordered): ``c..d`` independent sequences (they may share
+  propositions), each of ``a..b`` steps ``F (t1 & F (t2 & ... F tn))``; a step is one proposition,
+  or with probability 0.25 the ``|`` of two, never reusing a proposition of the step before it.
+- ``Sequence_a_b``: one sequence of ``a..b`` single propositions, no proposition twice in a row.
+- ``Long_a_b`` (or ``Long_n``): one partially-ordered sequence of exactly n sub-goals, n in
+  ``a..b`` (the same draw as ``Eventually_a_b_1_1``), for the paper's longer-task evaluation.
+- ``X_OR_Y[_OR_...]``: each sample comes from one of the parts, chosen uniformly.
+
+Formulas go through the simplifying constructors, so a conjunct implied by another one (``F a`` next
+to ``F (a & F b)``, or two equal sequences) is absorbed: the task is the one LTL2Action would pose,
+but its printed conjunct count can be below the drawn one. ``plan(rng)`` gives the drawn structure.
+"""
+
+from __future__ import annotations
+
+import re
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from lotus.ltl.analysis import propositions as formula_propositions
+from lotus.ltl.formula import And, Eventually, Formula, Not, Or, Until, prop
+from lotus.ltl.parser import parse
+
+# One step of a sequence: the propositions of which any one completes it (1 or 2 of them).
+Step = tuple[str, ...]
+# One level of an Until task: (proposition to avoid, proposition to reach).
+Level = tuple[str, str]
+
+
+class TaskSampler(ABC):
+    """Draws tasks over a fixed proposition list; all randomness comes from the ``rng`` argument."""
+
+    def __init__(self, propositions: Sequence[str], name: str) -> None:
+        self.name = name
+        self.propositions = _check_propositions(propositions, name)
+
+    @abstractmethod
+    def sample(self, rng: np.random.Generator) -> Formula:
+        """One task."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r}, propositions={list(self.propositions)})"
+
+
+def _check_propositions(propositions: Sequence[str], name: str) -> tuple[str, ...]:
+    if isinstance(propositions, str):  # "abc" would silently mean ["a", "b", "c"]
+        raise TypeError(f"{name}: propositions must be a sequence of names, not a string")
+    props = tuple(propositions)
+    for p in props:
+        prop(p)  # raises ValueError naming the bad proposition
+    if len(set(props)) != len(props):
+        raise ValueError(f"{name}: duplicate propositions in {list(props)}")
+    return props
+
+
+def _check_range(name: str, what: str, low: int, high: int) -> None:
+    if not 1 <= low <= high:
+        raise ValueError(f"{name}: {what} range [{low}, {high}] must satisfy 1 <= min <= max")
+
+
+def _uniform(rng: np.random.Generator, low: int, high: int) -> int:
+    return int(rng.integers(low, high + 1))
+
+
+class FixedTask(TaskSampler):
+    """Always the same task; propositions default to the formula's own, sorted."""
+
+    def __init__(self, task: Formula | str, propositions: Sequence[str] | None = None) -> None:
+        self.formula = parse(task) if isinstance(task, str) else task
+        used = formula_propositions(self.formula)
+        super().__init__(sorted(used) if propositions is None else propositions, self.formula.text)
+        missing = used - set(self.propositions)
+        if missing:
+            raise ValueError(f"task {self.name!r} uses {sorted(missing)}, not in the propositions")
+
+    def sample(self, rng: np.random.Generator) -> Formula:
+        return self.formula
+
+
+class UntilSampler(TaskSampler):
+    """``Until_a_b_c_d``: conjunctions of nested avoid-until-reach tasks."""
+
+    def __init__(self, propositions: Sequence[str], min_depth: int, max_depth: int,
+                 min_conjuncts: int, max_conjuncts: int) -> None:
+        name = f"Until_{min_depth}_{max_depth}_{min_conjuncts}_{max_conjuncts}"
+        super().__init__(propositions, name)
+        _check_range(name, "depth", min_depth, max_depth)
+        _check_range(name, "conjunct", min_conjuncts, max_conjuncts)
+        # LTL2Action's bound: the worst case must fit, even if most draws need fewer.
+        needed = 2 * max_depth * max_conjuncts
+        if needed > len(self.propositions):
+            raise ValueError(
+                f"{name} needs 2*max_depth*max_conjuncts = {needed} distinct propositions, "
+                f"but only {len(self.propositions)} were given: {list(self.propositions)}"
+            )
+        self.depths = (min_depth, max_depth)
+        self.conjuncts = (min_conjuncts, max_conjuncts)
+
+    def plan(self, rng: np.random.Generator) -> tuple[tuple[Level, ...], ...]:
+        """The drawn structure: per conjunct, its levels outermost first."""
+        n_conjuncts = _uniform(rng, *self.conjuncts)
+        depths = [_uniform(rng, *self.depths) for _ in range(n_conjuncts)]
+        order = rng.permutation(len(self.propositions))
+        names = iter(self.propositions[i] for i in order)
+        return tuple(tuple((next(names), next(names)) for _ in range(d)) for d in depths)
+
+    @staticmethod
+    def build(plan: Sequence[Sequence[Level]]) -> Formula:
+        tasks = []
+        for levels in plan:
+            task = None
+            for avoid, reach in reversed(levels):  # built from the innermost level out
+                goal = prop(reach) if task is None else And(prop(reach), task)
+                task = Until(Not(prop(avoid)), goal)
+            tasks.append(task)
+        return And(*tasks)
+
+    def sample(self, rng: np.random.Generator) -> Formula:
+        return self.build(self.plan(rng))
+
+
+class EventuallySampler(TaskSampler):
+    """``Eventually_a_b_c_d``: conjunctions of sequences of sub-goals (partially ordered)."""
+
+    # LTL2Action asserts 3: after a disjunctive step at least one proposition must remain.
+    min_propositions = 3
+
+    def __init__(self, propositions: Sequence[str], min_depth: int, max_depth: int,
+                 min_conjuncts: int, max_conjuncts: int, disjunction_prob: float = 0.25,
+                 name: str | None = None) -> None:
+        name = name or f"Eventually_{min_depth}_{max_depth}_{min_conjuncts}_{max_conjuncts}"
+        super().__init__(propositions, name)
+        _check_range(name, "depth", min_depth, max_depth)
+        _check_range(name, "conjunct", min_conjuncts, max_conjuncts)
+        if len(self.propositions) < self.min_propositions:
+            raise ValueError(f"{name} needs at least {self.min_propositions} propositions, "
+                             f"got {list(self.propositions)}")
+        self.depths = (min_depth, max_depth)
+        self.conjuncts = (min_conjuncts, max_conjuncts)
+        self.disjunction_prob = float(disjunction_prob)
+
+    def plan(self, rng: np.random.Generator) -> tuple[tuple[Step, ...], ...]:
+        """The drawn structure: per conjunct, its steps in the order they must happen."""
+        n_conjuncts = _uniform(rng, *self.conjuncts)
+        return tuple(self._sequence(rng) for _ in range(n_conjuncts))
+
+    def _sequence(self, rng: np.random.Generator) -> tuple[Step, ...]:
+        steps: list[Step] = []
+        last: Step = ()
+        for _ in range(_uniform(rng, *self.depths)):
+            population = [p for p in self.propositions if p not in last]
+            # The len check only matters with 3 propositions, where LTL2Action would crash.
+            two = self.disjunction_prob > 0 and rng.random() < self.disjunction_prob
+            if two and len(population) >= 2:
+                first, second = rng.choice(len(population), size=2, replace=False)
+                last = (population[first], population[second])
+            else:
+                last = (population[rng.integers(len(population))],)
+            steps.append(last)
+        return tuple(steps)
+
+    @staticmethod
+    def build(plan: Sequence[Sequence[Step]]) -> Formula:
+        sequences = []
+        for steps in plan:
+            task = None
+            for step in reversed(steps):
+                term = Or(*(prop(p) for p in step))
+                task = Eventually(term if task is None else And(term, task))
+            sequences.append(task)
+        return And(*sequences)
+
+    def sample(self, rng: np.random.Generator) -> Formula:
+        return self.build(self.plan(rng))
+
+
+class SequenceSampler(EventuallySampler):
+    """``Sequence_a_b``: LTL2Action's single sequence of single propositions."""
+
+    min_propositions = 2
+
+    def __init__(self, propositions: Sequence[str], min_length: int, max_length: int) -> None:
+        super().__init__(propositions, min_length, max_length, 1, 1, disjunction_prob=0.0,
+                         name=f"Sequence_{min_length}_{max_length}")
+
+
+class LongTaskSampler(EventuallySampler):
+    """``Long_a_b``: one partially-ordered sequence of n sub-goals, n uniform in [a, b]."""
+
+    def __init__(self, propositions: Sequence[str], min_goals: int,
+                 max_goals: int | None = None) -> None:
+        max_goals = min_goals if max_goals is None else max_goals
+        super().__init__(propositions, min_goals, max_goals, 1, 1,
+                         name=f"Long_{min_goals}_{max_goals}")
+
+
+class MixtureSampler(TaskSampler):
+    """``X_OR_Y``: each sample comes from one sub-sampler, picked uniformly."""
+
+    def __init__(self, samplers: Sequence[TaskSampler]) -> None:
+        if not samplers:
+            raise ValueError("a mixture needs at least one sampler")
+        props = samplers[0].propositions
+        if any(s.propositions != props for s in samplers):
+            raise ValueError("all samplers of a mixture must share one proposition list")
+        super().__init__(props, "_OR_".join(s.name for s in samplers))
+        self.samplers = tuple(samplers)
+
+    def sample(self, rng: np.random.Generator) -> Formula:
+        return self.samplers[int(rng.integers(len(self.samplers)))].sample(rng)
+
+
+# --------------------------------------------------------------------------- names
+
+
+class Family(NamedTuple):
+    name: str
+    forms: tuple[tuple[str, str], ...]  # (parameter pattern, meaning), e.g. ("a_b", "...")
+    build: Callable[..., TaskSampler]
+
+
+FAMILIES: dict[str, Family] = {
+    f.name.lower(): f
+    for f in (
+        Family("Until", (("a_b_c_d", "avoidance, depth in [a, b], conjuncts in [c, d]"),),
+               UntilSampler),
+        Family("Eventually",
+               (("a_b_c_d", "partially ordered, depth in [a, b], conjuncts in [c, d]"),),
+               EventuallySampler),
+        Family("Sequence", (("a_b", "one sequence of a..b single propositions"),),
+               SequenceSampler),
+        Family("Long", (("a_b", "one partially-ordered sequence of a..b sub-goals"),
+                        ("n", "one partially-ordered sequence of exactly n sub-goals")),
+               LongTaskSampler),
+    )
+}
+
+
+def known_families() -> str:
+    """One line per name pattern and its meaning (for error messages and help)."""
+    return "\n".join(f"  {f.name}_{form}: {meaning}"
+                     for f in FAMILIES.values() for form, meaning in f.forms)
+
+
+def make_sampler(name: str, propositions: Sequence[str]) -> TaskSampler:
+    """The sampler called ``name`` (e.g. ``Until_1_3_1_2_OR_Eventually_1_5_1_4``)."""
+    if not isinstance(name, str) or not name.strip():
+        raise ValueError(f"empty task sampler name {name!r}; known families:\n{known_families()}")
+    parts = re.split(r"_OR_", name.strip(), flags=re.IGNORECASE)
+    samplers = [_make_part(part.strip(), name, propositions) for part in parts]
+    return samplers[0] if len(samplers) == 1 else MixtureSampler(samplers)
+
+
+def _make_part(part: str, whole: str, propositions: Sequence[str]) -> TaskSampler:
+    where = "" if part == whole else f" in {whole!r}"
+    if not part:
+        raise ValueError(f"empty part around '_OR_'{where}; known families:\n"
+                         f"{known_families()}")
+    family_name, *tokens = part.split("_")
+    family = FAMILIES.get(family_name.lower())
+    if family is None:
+        raise ValueError(f"unknown task family {family_name!r} in {part!r}{where}; "
+                         f"known families:\n{known_families()}")
+    bad = next((t for t in tokens if not (t.isascii() and t.isdigit())), None)
+    if bad is not None:
+        raise ValueError(f"{part!r}{where}: {bad!r} is not a whole number")
+    if len(tokens) not in [len(form.split("_")) for form, _ in family.forms]:
+        expected = "; or ".join(f"{family.name}_{form} ({meaning})"
+                                for form, meaning in family.forms)
+        raise ValueError(f"{part!r}{where}: expected {expected}; got {len(tokens)} numbers")
+    return family.build(propositions, *(int(t) for t in tokens))

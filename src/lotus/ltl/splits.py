@@ -1,0 +1,92 @@
+"""The named task splits of the LOTUS evaluation, as LTL2Action sampler names.
+
+Training uses the ``iid`` split; ``depth`` and ``conjuncts`` test generalisation to deeper or wider
+tasks; ``long`` (LetterWorld only) is the longer-task evaluation with 25..35 sub-goals, reported
+per n with ``Long_{n}`` for n in :data:`LONG_SUBGOALS`.
+
+ZoneEnv has only 4 propositions. LTL2Action's bound for Until tasks (2·max_depth·max_conjuncts
+distinct propositions) is exactly 4 for every ZoneEnv avoidance split, so all of them are
+constructible without relaxing it; the Eventually samplers need 3.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from lotus.ltl.samplers import TaskSampler, make_sampler
+
+LETTERWORLD_PROPOSITIONS: tuple[str, ...] = tuple("abcdefghijkl")
+ZONES_PROPOSITIONS: tuple[str, ...] = ("black", "red", "white", "yellow")
+LONG_SUBGOALS: tuple[int, ...] = tuple(range(25, 36))
+
+ENVIRONMENTS: dict[str, tuple[str, ...]] = {
+    "letterworld": LETTERWORLD_PROPOSITIONS,
+    "zones": ZONES_PROPOSITIONS,
+}
+TASK_TYPES: tuple[str, ...] = ("avoidance", "partially_ordered")
+
+_SPLITS: dict[tuple[str, str], dict[str, str]] = {
+    ("letterworld", "avoidance"): {
+        "iid": "Until_1_3_1_2", "depth": "Until_6_6_1_1", "conjuncts": "Until_2_2_3_3"},
+    ("letterworld", "partially_ordered"): {
+        "iid": "Eventually_1_5_1_4", "depth": "Eventually_10_15_1_4",
+        "conjuncts": "Eventually_5_5_8_12", "long": "Long_25_35"},
+    ("zones", "avoidance"): {
+        "iid": "Until_1_2_1_1", "depth": "Until_2_2_1_1", "conjuncts": "Until_1_1_2_2"},
+    ("zones", "partially_ordered"): {
+        "iid": "Eventually_1_3_1_2", "depth": "Eventually_4_8_1_2",
+        "conjuncts": "Eventually_3_3_4_4"},
+}
+
+# Keys are compared lower-cased, without dots, with "-" and spaces read as "_" ("i.i.d." is iid).
+_ALIASES: dict[str, dict[str, str]] = {
+    "environment": {"letterenv": "letterworld", "letter": "letterworld", "zoneenv": "zones",
+                    "zone": "zones"},
+    "task type": {"until": "avoidance", "eventually": "partially_ordered",
+                  "partiallyordered": "partially_ordered"},
+    "split": {"conjunct": "conjuncts", "conjunctions": "conjuncts"},
+}
+
+
+class Split(NamedTuple):
+    env: str
+    task_type: str
+    split: str
+    sampler: str  # the sampler name, for make_sampler
+
+
+def _resolve(kind: str, key: str, valid: list[str]) -> str:
+    normal = str(key).strip().lower().replace("-", "_").replace(".", "").replace(" ", "_")
+    normal = _ALIASES[kind].get(normal, normal)
+    if normal not in valid:
+        aliases = ", ".join(f"{a} -> {b}" for a, b in _ALIASES[kind].items() if b in valid)
+        raise ValueError(f"unknown {kind} {key!r}; valid: {', '.join(valid)} "
+                         f"(aliases: {aliases or 'none'})")
+    return normal
+
+
+def env_propositions(env: str) -> tuple[str, ...]:
+    """The propositions of ``env`` ("letterworld" or "zones"), in vocabulary order."""
+    return ENVIRONMENTS[_resolve("environment", env, list(ENVIRONMENTS))]
+
+
+def splits(env: str, task_type: str, split: str) -> str:
+    """The sampler name of a split, e.g. ``splits("letterworld", "avoidance", "depth")``."""
+    env = _resolve("environment", env, list(ENVIRONMENTS))
+    task_type = _resolve("task type", task_type, list(TASK_TYPES))
+    table = _SPLITS[env, task_type]
+    try:
+        return table[_resolve("split", split, list(table))]
+    except ValueError as error:
+        raise ValueError(f"{env}/{task_type}: {error}") from None
+
+
+def split_sampler(env: str, task_type: str, split: str) -> TaskSampler:
+    """The sampler of a split, over the environment's propositions."""
+    return make_sampler(splits(env, task_type, split), env_propositions(env))
+
+
+def list_splits() -> list[Split]:
+    """Every registered split, in table order (environment, task type, split)."""
+    return [Split(env, task_type, split, name)
+            for (env, task_type), table in _SPLITS.items() for split, name in table.items()]

@@ -1,0 +1,171 @@
+"""The actor-critic agent: observation network + task encoder + actor and critic heads.
+
+The task embedding is computed on its own (``embed_tasks``) and handed back in every output, so a
+representation add-on (issue 5: LOTUS's Gaussian task policy and its loss) can attach its own loss
+to the encoder output and route which losses reach the encoder (``task_grad``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+import torch
+from torch import nn
+from torch.distributions import Categorical, Distribution, Normal
+
+from lotus.rl.networks import make_obs_net, mlp
+
+TASK_GRAD_CHOICES = ("rl", "none")
+
+
+@dataclass
+class AgentOutput:
+    """What the agent computes for a batch of (observation, task) pairs."""
+
+    dist: Distribution
+    value: torch.Tensor  # [B]
+    task_embedding: torch.Tensor  # [B, d] with its graph intact (before any routing detach)
+
+
+class Agent(nn.Module):
+    """LTL2Action's actor-critic: ``features = obs_net(obs) ⊕ encoder(task)``; actor 64-64-64 ReLU,
+    critic 64-64 tanh.
+
+    ``task_grad``: ``"rl"`` lets the PPO loss train the encoder (LTL2Action / RGTN); ``"none"``
+    detaches the embedding before the heads (a frozen or separately trained encoder).
+    """
+
+    def __init__(
+        self,
+        obs_shape: Sequence[int],
+        action_space: gym.Space,
+        encoder: nn.Module,
+        obs_net: str = "auto",
+        actor_hidden: Sequence[int] = (64, 64, 64),
+        critic_hidden: Sequence[int] = (64, 64),
+        task_grad: str = "rl",
+    ) -> None:
+        super().__init__()
+        if task_grad not in TASK_GRAD_CHOICES:
+            raise ValueError(f"agent.task_grad: expected one of {TASK_GRAD_CHOICES}, got {task_grad!r}")
+        self.obs_shape = tuple(int(s) for s in obs_shape)
+        self.action_space = action_space
+        self.task_grad = task_grad
+        self.obs_net = make_obs_net(obs_net, self.obs_shape)
+        self.encoder = encoder
+        self.task_dim = int(encoder.output_dim)
+        features = self.obs_net.output_dim + self.task_dim
+        if isinstance(action_space, gym.spaces.Discrete):
+            self.continuous = False
+            self.actor = mlp(features, actor_hidden, int(action_space.n), nn.ReLU, out_gain=0.01)
+        elif isinstance(action_space, gym.spaces.Box):
+            self.continuous = True
+            act_dim = int(np.prod(action_space.shape))
+            self.actor = mlp(features, actor_hidden, act_dim, nn.ReLU, out_gain=0.01)
+            # State-independent log std as in CleanRL: simple and stable for PPO.
+            self.log_std = nn.Parameter(torch.zeros(act_dim))
+        else:
+            raise ValueError(f"unsupported action space {action_space}")
+        self.critic = mlp(features, critic_hidden, 1, nn.Tanh, out_gain=1.0)
+
+    @property
+    def device(self) -> torch.device:
+        return next(self.parameters()).device
+
+    def obs_tensor(self, obs: np.ndarray | torch.Tensor) -> torch.Tensor:
+        return torch.as_tensor(obs, device=self.device).float()
+
+    def embed_tasks(self, task_ids: np.ndarray) -> torch.Tensor:
+        """Encoder output ``[B, d]`` for formula ids (distinct formulas are encoded once)."""
+        if self.task_dim == 0:
+            return torch.zeros(len(task_ids), 0, device=self.device)
+        return self.encoder.encode_ids(np.asarray(task_ids, dtype=np.int64), self.device)
+
+    def heads(self, obs: torch.Tensor, task_embedding: torch.Tensor) -> tuple[Distribution, torch.Tensor]:
+        """Action distribution and value from observations and task embeddings."""
+        features = self.obs_net(obs)
+        if self.task_dim:
+            if self.task_grad == "none":
+                task_embedding = task_embedding.detach()
+            features = torch.cat([features, task_embedding], dim=1)
+        value = self.critic(features).squeeze(-1)
+        out = self.actor(features)
+        if self.continuous:
+            dist: Distribution = Normal(out, self.log_std.exp().expand_as(out), validate_args=False)
+        else:
+            dist = Categorical(logits=out, validate_args=False)
+        return dist, value
+
+    def forward(self, obs: torch.Tensor, task_ids: np.ndarray) -> AgentOutput:
+        task_embedding = self.embed_tasks(task_ids)
+        dist, value = self.heads(obs, task_embedding)
+        return AgentOutput(dist, value, task_embedding)
+
+    def log_prob(self, dist: Distribution, actions: torch.Tensor) -> torch.Tensor:
+        logp = dist.log_prob(actions)
+        return logp.sum(-1) if self.continuous else logp
+
+    def entropy(self, dist: Distribution) -> torch.Tensor:
+        ent = dist.entropy()
+        return ent.sum(-1) if self.continuous else ent
+
+    @torch.inference_mode()
+    def act(
+        self,
+        obs: np.ndarray | torch.Tensor,
+        task_ids: np.ndarray,
+        deterministic: bool = False,
+        cache: TaskEmbeddingCache | None = None,
+    ) -> np.ndarray:
+        """Actions for a batch of observations ``[B, ...]`` and formula ids ``[B]``."""
+        emb = cache(task_ids) if cache is not None else self.embed_tasks(task_ids)
+        dist, _ = self.heads(self.obs_tensor(obs), emb)
+        if deterministic:
+            action = dist.mean if self.continuous else dist.probs.argmax(-1)
+        else:
+            action = dist.sample()
+        return action.cpu().numpy()
+
+
+class TaskEmbeddingCache:
+    """Formula id → embedding while the weights are fixed (one rollout): only new formulas are
+    encoded. ``clear()`` after every optimiser step."""
+
+    def __init__(self, agent: Agent) -> None:
+        self.agent = agent
+        self._row: dict[int, int] = {}
+        self._chunks: list[torch.Tensor] = []
+        self._table: torch.Tensor | None = None
+
+    def clear(self) -> None:
+        self._row.clear()
+        self._chunks.clear()
+        self._table = None
+
+    def __len__(self) -> int:
+        return len(self._row)
+
+    @torch.inference_mode()
+    def __call__(self, task_ids: np.ndarray) -> torch.Tensor:
+        agent = self.agent
+        if agent.task_dim == 0:
+            return torch.zeros(len(task_ids), 0, device=agent.device)
+        row = self._row
+        rows = [row.get(i, -1) for i in task_ids.tolist()]
+        if -1 in rows:
+            # First-occurrence order (not id order): ids differ between processes, and a resumed
+            # run must batch the encoder exactly as the uninterrupted one did.
+            ids = task_ids.tolist()
+            new = list(dict.fromkeys(i for i, r in zip(ids, rows, strict=True) if r == -1))
+            for i in new:
+                row[i] = len(row)
+            self._chunks.append(agent.embed_tasks(np.asarray(new, dtype=np.int64)))
+            self._table = None
+            rows = [row[i] for i in task_ids.tolist()]
+        if self._table is None:
+            self._table = torch.cat(self._chunks) if len(self._chunks) > 1 else self._chunks[0]
+            self._chunks = [self._table]
+        return self._table[torch.as_tensor(rows, device=self._table.device)]
