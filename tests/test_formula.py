@@ -8,10 +8,10 @@ import subprocess
 import sys
 from typing import Any
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from ltl_semantics import raw_trees
 
 from lotus.ltl import (
     FALSE,
@@ -31,6 +31,7 @@ from lotus.ltl import (
     parse,
     prop,
 )
+from ltl_semantics import raw_trees
 
 a, b, c = prop("a"), prop("b"), prop("c")
 
@@ -156,6 +157,11 @@ def test_ids_and_text() -> None:
     assert formula_by_id(f.id) is f
     assert formula_by_id(TRUE.id) is TRUE and formula_by_id(FALSE.id) is FALSE
     assert len({g.id for g in (f, a, b, c, TRUE, FALSE)}) == 6
+    assert formula_by_id(np.int64(f.id)) is f  # ids come back from numpy arrays
+    with pytest.raises(IndexError):
+        formula_by_id(-1)  # not "the newest formula"
+    with pytest.raises(IndexError):
+        formula_by_id(interned_count() + 10)
     assert f.text == str(f) == "a U (b & X c)"
     assert repr(f) == "Formula('a U (b & X c)')"
     assert a.op == "prop" and a.name == "a" and a.args == ()

@@ -217,3 +217,20 @@ def test_batch_graphs_of_nothing(vocab):
     batch = batch_graphs([], vocab)
     assert batch.num_graphs == 0 and batch.edge_index.shape == (2, 0)
     assert batch.inverse.shape == (0,) and batch.roots.shape == (0,)
+
+
+def test_graph_cache_is_bounded(monkeypatch):
+    import lotus.ltl.graph as graph_module
+
+    monkeypatch.setattr(graph_module, "GRAPH_CACHE_SIZE", 2)
+    vocab = Vocabulary(LETTERS)
+    fs = [parse("F a"), parse("F b"), parse("F c")]
+    graphs = [to_graph(f, vocab) for f in fs]
+    assert len(vocab._graphs) == 2 and fs[0] not in vocab._graphs  # oldest evicted
+    rebuilt = to_graph(fs[0], vocab)
+    assert rebuilt is not graphs[0] and np.array_equal(rebuilt.node_tokens, graphs[0].node_tokens)
+
+
+def test_vocabulary_for_formulas_sorts_propositions():
+    vocab = Vocabulary.for_formulas([parse("F (c & F a)"), parse("!b U a")])
+    assert vocab.propositions == ("a", "b", "c") and len(vocab) == 13

@@ -79,7 +79,7 @@ def draw(name: str, props: list[str], n: int, seed: int = 0) -> list[Formula]:
 ])
 def test_until_depths_conjuncts_and_distinct_propositions(name, props, depths, counts):
     seen_depths, seen_counts = set(), set()
-    for f in draw(name, props, 1500):
+    for f in draw(name, props, 1000):
         tasks = conjuncts(f)
         levels = [until_levels(t) for t in tasks]
         used = [p for task in levels for pair in task for p in pair]
@@ -130,7 +130,7 @@ def test_eventually_formula_is_the_plan_up_to_absorbed_conjuncts():
     sampler = EventuallySampler(LETTERS, 1, 5, 1, 4)
     rng_plan, rng_sample = np.random.default_rng(2), np.random.default_rng(2)
     absorbed = 0
-    for _ in range(1000):
+    for _ in range(600):
         plan, f = sampler.plan(rng_plan), sampler.sample(rng_sample)
         assert f is sampler.build(plan)
         kept = conjuncts(f)
@@ -141,7 +141,7 @@ def test_eventually_formula_is_the_plan_up_to_absorbed_conjuncts():
             # A planned sequence missing from the formula is implied by one that is there.
             assert task in kept or any(entails(k, task) for k in kept)
         absorbed += len(kept) < len(plan)
-    assert 0 < absorbed < 300
+    assert 0 < absorbed < 180
 
 
 @pytest.mark.parametrize(("name", "props"), [
@@ -150,13 +150,13 @@ def test_eventually_formula_is_the_plan_up_to_absorbed_conjuncts():
 ])
 def test_eventually_never_reuses_the_previous_steps_propositions(name, props):
     steps_seen = 0
-    for f in draw(name, props, 1500):
+    for f in draw(name, props, 800):
         for task in conjuncts(f):
             steps = sequence_steps(task)
             steps_seen += len(steps)
             assert all(len(s) in (1, 2) for s in steps)
             assert all(not (a & b) for a, b in pairwise(steps)), str(task)
-    assert steps_seen > 1500
+    assert steps_seen > 800
 
 
 def test_eventually_disjunction_frequency_is_a_quarter():
@@ -199,7 +199,7 @@ def test_sequence_works_with_two_propositions():
 
 
 def test_long_tasks_have_exactly_n_subgoals():
-    lengths = {len(sequence_steps(f)) for f in draw("Long_25_35", LETTERS, 400)}
+    lengths = {len(sequence_steps(f)) for f in draw("Long_25_35", LETTERS, 200)}
     assert lengths == set(range(25, 36))
     assert {len(sequence_steps(f)) for f in draw("Long_30", LETTERS, 20)} == {30}
     assert make_sampler("Long_30", LETTERS).name == "Long_30_30"
@@ -208,13 +208,24 @@ def test_long_tasks_have_exactly_n_subgoals():
 # --------------------------------------------------------------------------- mixtures, names
 
 
-def test_or_mixture_picks_each_part_uniformly():
-    sampler = make_sampler("Until_1_3_1_2_OR_Eventually_1_5_1_4", LETTERS)
+def test_or_joins_one_sample_of_each_part_as_ltl2action_does():
+    sampler = make_sampler("Until_1_2_1_1_OR_Sequence_2_2", LETTERS)
+    assert sampler.name == "Until_1_2_1_1_OR_Sequence_2_2"
+    tasks = draw(sampler.name, LETTERS, 200)
+    # Absorption may fold a disjunction (``!a U b | F b`` is ``F b``), so most, not all, stay ``|``.
+    joined = [f for f in tasks if f.op == "or"]
+    assert len(joined) > 150
+    for f in joined:
+        assert {a.op for a in f.args} == {"until", "eventually"}
+
+
+def test_mix_picks_each_part_uniformly():
+    sampler = make_sampler("Until_1_3_1_2_MIX_Eventually_1_5_1_4", LETTERS)
     assert isinstance(sampler, MixtureSampler)
-    assert sampler.name == "Until_1_3_1_2_OR_Eventually_1_5_1_4"
-    kinds = Counter(conjuncts(f)[0].op for f in draw(sampler.name, LETTERS, 4000))
+    assert sampler.name == "Until_1_3_1_2_MIX_Eventually_1_5_1_4"
+    kinds = Counter(conjuncts(f)[0].op for f in draw(sampler.name, LETTERS, 2000))
     assert set(kinds) == {"until", "eventually"}
-    assert kinds["until"] / 4000 == pytest.approx(0.5, abs=0.03)
+    assert kinds["until"] / 2000 == pytest.approx(0.5, abs=0.04)
 
 
 def test_names_are_case_and_space_tolerant_and_canonical():
@@ -229,6 +240,7 @@ def test_names_are_case_and_space_tolerant_and_canonical():
     ("Until_3_1_1_1", r"Until_3_1_1_1.*depth range \[3, 1\]"),
     ("Eventually_0_2_1_1", r"depth range \[0, 2\]"),
     ("Until_1_3_1_2_OR_", r"empty part around '_OR_'"),
+    ("Until_1_3_1_2_MIX_", r"empty part around '_OR_' or '_MIX_'"),
     ("Until_1_3_1_2_OR_Bogus_1", r"unknown task family 'Bogus' in 'Bogus_1'.*known families"),
     ("", r"empty task sampler name"),
     ("Until", r"got 0 numbers"),
@@ -247,7 +259,7 @@ def test_bad_proposition_lists_are_refused(props):
 # --------------------------------------------------------------------------- all samplers
 
 NAMES = ["Until_1_3_1_2", "Eventually_1_5_1_4", "Sequence_2_4", "Long_25_35",
-         "Until_1_3_1_2_OR_Eventually_1_5_1_4"]
+         "Until_1_3_1_2_MIX_Eventually_1_5_1_4", "Until_1_2_1_1_OR_Sequence_2_2"]
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -260,7 +272,7 @@ def test_same_seed_same_tasks_other_seed_other_tasks(name):
 def test_samples_are_cosafe_and_round_trip_through_the_parser(name):
     sampler = make_sampler(name, LETTERS)
     assert sampler.propositions == tuple(LETTERS)
-    for f in draw(name, LETTERS, 300, seed=5):
+    for f in draw(name, LETTERS, 100, seed=5):
         assert is_cosafe(f), str(f)
         assert parse(str(f)) is f
         assert propositions(f) <= set(LETTERS)

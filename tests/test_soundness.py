@@ -13,7 +13,6 @@ from typing import Any
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from ltl_semantics import Lasso, cosafe_trees, holds, labels, lassos, raw_trees, render, truth
 
 from lotus.ltl import (
     FALSE,
@@ -33,6 +32,8 @@ from lotus.ltl import (
     subformulas,
     to_tuple,
 )
+from ltl_semantics import Lasso, cosafe_trees, holds, labels, lassos, raw_trees, render, truth
+
 
 # Generous budgets (deadline off: no timing assertions); together about 3,900 examples.
 def budget(examples: int) -> settings:
@@ -263,7 +264,8 @@ def test_entailment_is_sound_on_every_small_pair() -> None:
     for x, y in itertools.product(formulas, repeat=2):
         if entails(x, y):
             accepted += 1
-            bad = [u for u, vx, vy in zip(words, values[x], values[y], strict=True) if vx and not vy]
+            pairs = zip(words, values[x], values[y], strict=True)
+            bad = [u for u, vx, vy in pairs if vx and not vy]
             assert not bad, (x, y, bad[0])
     # The check has teeth: entails accepts many pairs beyond the identities.
     assert accepted > 2 * len(formulas)

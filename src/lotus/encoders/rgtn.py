@@ -110,7 +110,8 @@ class RGTLayer(nn.Module):
 class RGTN(TaskEncoder):
     """Relational Graph Transformer Network over formula graphs.
 
-    Defaults: ``hidden_dim=64`` (T2TL's d_model; 4 heads of 16), ``num_layers=6`` (with edges
+    Defaults: ``hidden_dim=32`` (LTL2Action's width; 4 heads of 8; ~145k parameters, the size
+    of T2TL's and HGT's encoders, where 64 would be ~570k), ``num_layers=6`` (with edges
     child -> parent, a root read-out sees only ``num_layers`` hops: 6 reaches the current subgoal
     of every conjunct of LetterWorld's i.i.d. tasks, e.g. the 4th conjunct's ``F (a | b)`` sits 6
     hops down), ``output_dim=32`` (LTL2Action's task embedding size, so the agent heads match).
@@ -122,7 +123,7 @@ class RGTN(TaskEncoder):
 
     input_kind = "graph"
 
-    def __init__(self, vocab: Vocabulary, *, hidden_dim: int = 64, output_dim: int = 32,
+    def __init__(self, vocab: Vocabulary, *, hidden_dim: int = 32, output_dim: int = 32,
                  num_layers: int = 6, heads: int = 4, mra: str = "typed", mha: str = "edge",
                  fusion: str = "concat", residual: bool = True, readout: str = "root",
                  mlp_ratio: int = 2) -> None:

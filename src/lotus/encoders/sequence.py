@@ -3,7 +3,6 @@ sequence baselines, Kuo et al.'s LSTM) and a Transformer encoder (T2TL, Zhang et
 
 from __future__ import annotations
 
-import torch
 from torch import Tensor, nn
 from torch.nn.utils.rnn import pack_padded_sequence
 

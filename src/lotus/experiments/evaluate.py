@@ -24,8 +24,8 @@ def _mean_std(values: list[float]) -> dict[str, float]:
     return {"mean": float(a.mean()), "std": float(a.std())}
 
 
-def run_episodes(agent: Agent, env, episodes: int, gamma: float,
-                 deterministic: bool = False) -> list[dict[str, float]]:
+def run_episodes(agent: Agent, env, episodes: int, gamma: float, deterministic: bool = False,
+                 seed: int | None = None) -> list[dict[str, float]]:
     """Per-episode ``return``, ``discounted_return``, ``length``, ``success``."""
     n = int(env.num_envs)
     quota = np.full(n, episodes // n)
@@ -35,7 +35,7 @@ def run_episodes(agent: Agent, env, episodes: int, gamma: float,
     t = np.zeros(n, dtype=np.int64)
     out: list[dict[str, float]] = []
     cache = TaskEmbeddingCache(agent)  # weights never change here: one cache for the whole run
-    obs, _ = env.reset()
+    obs, _ = env.reset(seed=seed)
     while (done_count < quota).any():
         action = agent.act(obs["obs"], obs["task"], deterministic=deterministic, cache=cache)
         if agent.continuous:
@@ -86,14 +86,13 @@ def evaluate(
 
     tasks = tasks or cfg.env.tasks
     gamma = cfg.ppo.gamma if gamma is None else gamma
-    env = make_env(cfg, seed=seed, tasks=tasks, num_envs=min(num_envs or cfg.env.num_envs,
-                                                            episodes))
+    env = make_env(cfg, tasks=tasks, num_envs=min(num_envs or cfg.env.num_envs, episodes))
     was_training = agent.training
     agent.eval()
     try:
         state = torch.get_rng_state()
         torch.manual_seed(seed)  # action sampling: the same numbers for the same seed
-        records = run_episodes(agent, env, episodes, gamma, deterministic)
+        records = run_episodes(agent, env, episodes, gamma, deterministic, seed=seed)
         torch.set_rng_state(state)
     finally:
         agent.train(was_training)

@@ -72,14 +72,39 @@ def configure_torch(cfg: Config) -> torch.device:
     return device
 
 
-def make_env(cfg: Config, seed: int, tasks: str | None = None, num_envs: int | None = None,
-             **overrides: Any):
-    """The batched task environment of ``cfg.env`` (``tasks``/``num_envs`` override it)."""
+def _env_factories() -> dict[str, Any]:
     from lotus import envs
 
+    return {"letterworld": envs.make_letterworld_task_vec, "bootcamp": envs.make_bootcamp_vec}
+
+
+def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,
+             num_envs: int | None = None, **overrides: Any):
+    """The batched task environment of ``cfg.env`` (``tasks``/``num_envs``/options override it).
+
+    ``env.name`` is ``letterworld``, ``bootcamp``, or a Gymnasium id with a vector entry point;
+    ``env.options`` go to the factory (``fixed_map``, ``agent_centric``, ``timeout`` ...).
+    """
+    import gymnasium as gym
+
+    factories = _env_factories()
     options = {**cfg.env.options, **overrides}
-    return envs.make(cfg.env.name, num_envs=num_envs or cfg.env.num_envs,
-                     tasks=tasks or cfg.env.tasks, seed=seed, **options)
+    n = num_envs or cfg.env.num_envs
+    task = tasks or cfg.env.tasks
+    if cfg.env.name in factories:
+        try:
+            env = factories[cfg.env.name](n, task, **options)
+        except TypeError as error:  # an unknown option: name it
+            raise ConfigError(f"config key 'env.options': {error}") from None
+    elif cfg.env.name in gym.registry:
+        env = gym.make_vec(cfg.env.name, num_envs=n, vectorization_mode="vector_entry_point",
+                           task=task, **options)
+    else:
+        raise ConfigError(f"config key 'env.name': unknown environment {cfg.env.name!r} "
+                          f"(known: {', '.join(factories)}, or a registered Gymnasium id)")
+    if seed is not None:
+        env.reset(seed=seed)
+    return env
 
 
 def env_propositions(env) -> tuple[str, ...]:
@@ -176,7 +201,7 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> R
 
     device = configure_torch(cfg)
     seed_everything(cfg.seed)
-    env = make_env(cfg, seed=cfg.seed)
+    env = make_env(cfg)
     spec = agent_spec(env)
     agent = build_agent(cfg, spec, device)
     ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed)

@@ -19,11 +19,12 @@ length counts state changes only, and only the shortest paths are returned. For 
 
 This is DeepLTL's construction (Jackermeier & Abate, 2025) carried over from LDBAs to the DFA of a
 co-safe task: there, avoid sets hold the transitions into rejecting sinks and those that only close
-a non-accepting cycle, which on this DFA are the moves back along the path. ``reach``/``avoid`` are
-the proposition views:
-the propositions ``p`` whose singleton label ``{p}`` is a reach (avoid) label. They are exact when
-the environment's labels are the empty set and single propositions (LetterWorld, ZoneEnv); with
-richer labels use the ``*_labels`` fields.
+a non-accepting cycle, which on this DFA are the moves back along the path.
+
+``reach``/``avoid`` are the proposition views: the propositions ``p`` whose singleton label ``{p}``
+is a reach (avoid) label. They are exact when the environment's labels are the empty set and
+single propositions (LetterWorld, ZoneEnv) and the empty label is neutral; otherwise (``X a``: the
+empty label moves on; several propositions true at once) use the ``*_labels`` fields.
 """
 
 from __future__ import annotations
@@ -146,6 +147,9 @@ class ProgressionDFA:
         for array in (self.transitions, self.accepting, self.rejecting, self.distance, self.live):
             array.setflags(write=False)
         self._paths: dict[tuple[int, int], tuple[AcceptingPath, ...]] = {}
+        # Path search touches a handful of cells at a time: Python lists beat numpy calls there.
+        self._rows: list[list[int]] = self.transitions.tolist()
+        self._distance_list: list[int] = self.distance.tolist()
 
     # ----------------------------------------------------------------------- lookups
 
@@ -216,9 +220,10 @@ class ProgressionDFA:
         return found
 
     def _shortest_paths(self, start: int, max_paths: int) -> tuple[AcceptingPath, ...]:
-        distance = self.distance
+        distance = self._distance_list
         if distance[start] < 0:
             return ()
+        rows = self._rows
         # Every successor one step closer to TRUE lies on a shortest path, so this DFS never
         # backtracks out of a dead end: its cost is O(max_paths * length), however many
         # shortest paths there are (conjunctions of F have factorially many interleavings).
@@ -230,19 +235,20 @@ class ProgressionDFA:
             if distance[last] == 0:
                 paths.append(prefix)
                 continue
-            nexts = np.unique(self.transitions[last])
-            nexts = nexts[distance[nexts] == distance[last] - 1]
-            stack.extend((*prefix, int(t)) for t in nexts[::-1])  # smallest index popped first
+            closer = sorted({t for t in rows[last] if distance[t] == distance[last] - 1})
+            stack.extend((*prefix, t) for t in reversed(closer))  # smallest index popped first
         return tuple(
             AcceptingPath(p, tuple(self._step(p, i) for i in range(len(p) - 1))) for p in paths
         )
 
     def _step(self, path: tuple[int, ...], i: int) -> ReachAvoid:
         source, target = path[i], path[i + 1]
-        row = self.transitions[source]
-        reach = frozenset(self.labels[j] for j in np.flatnonzero(row == target))
-        bad = ~self.live[row] | np.isin(row, path[:i])
-        avoid = frozenset(self.labels[j] for j in np.flatnonzero(bad))
+        earlier = path[:i]
+        distance = self._distance_list
+        labels = self.labels
+        row = self._rows[source]
+        reach = frozenset(labels[j] for j, t in enumerate(row) if t == target)
+        avoid = frozenset(labels[j] for j, t in enumerate(row) if distance[t] < 0 or t in earlier)
         return ReachAvoid(source, target, reach, avoid, _singletons(reach), _singletons(avoid))
 
     # ----------------------------------------------------------------------- display

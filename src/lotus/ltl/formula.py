@@ -52,6 +52,10 @@ class Formula:
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError("Formula objects are immutable")
 
+    def __delattr__(self, key: str) -> None:
+        # Without this, ``del f.op`` would break an interned formula for the whole process.
+        raise AttributeError("Formula objects are immutable")
+
     def __repr__(self) -> str:
         return f"Formula({self.text!r})"
 
@@ -97,6 +101,8 @@ def _intern(op: str, args: tuple[Formula, ...], name: str | None) -> Formula:
 
 def formula_by_id(index: int) -> Formula:
     """The formula whose ``id`` is ``index`` (ids are per process, never persist them)."""
+    if index < 0:  # a list would silently give a formula counted from the end
+        raise IndexError(f"formula ids are non-negative, got {index}")
     return _by_id[index]
 
 
@@ -145,13 +151,14 @@ def prop(name: str) -> Formula:
     if not _is_prop_name(name):
         raise ValueError(
             f"invalid proposition name {name!r}: propositions match [a-z][a-z0-9_]* "
-            "and may not be 'true' or 'false'"
+            f"and may not be an operator name ({', '.join(OPERATORS)})"
         )
     return _intern(PROP, (), name)
 
 
 def _is_prop_name(name: object) -> bool:
-    if not isinstance(name, str) or not name or name in ("true", "false"):
+    # Operator names are refused too: they are tokens of the encoders' vocabulary.
+    if not isinstance(name, str) or not name or name in OPERATORS:
         return False
     if not ("a" <= name[0] <= "z"):
         return False

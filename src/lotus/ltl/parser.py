@@ -40,6 +40,11 @@ class LTLSyntaxError(ValueError):
         caret = " " * position + "^"
         super().__init__(f"{problem} at position {position}:\n  {text}\n  {caret}")
 
+    def __reduce__(self) -> tuple[type[LTLSyntaxError], tuple[str, int, str]]:
+        # The default (class, self.args) would call __init__ with the message alone and fail, so
+        # the error could not cross a process boundary (multiprocessing workers, vector envs).
+        return (type(self), (self.text, self.position, self.problem))
+
 
 @dataclass(frozen=True, slots=True)
 class _Token:
@@ -81,8 +86,8 @@ def _tokenize(text: str) -> list[_Token]:
                                or "0" <= ch <= "9" or ch == "_"))
                     raise LTLSyntaxError(
                         text, i + bad,
-                        f"proposition {word!r} contains {word[bad]!r}; propositions match "
-                        "[a-z][a-z0-9_]*",
+                        f"proposition {word!r} contains {word[bad]!r}: expected a proposition "
+                        "matching [a-z][a-z0-9_]*",
                     )
                 tokens.append(_Token("prop", word, i))
             elif _temporal_prefix(word):
@@ -93,8 +98,8 @@ def _tokenize(text: str) -> list[_Token]:
             else:
                 raise LTLSyntaxError(
                     text, i,
-                    f"unexpected {word!r}: propositions are lower-case ([a-z][a-z0-9_]*) and the "
-                    "temporal operators are X, F, G and U",
+                    f"unexpected {word!r}: expected a lower-case proposition ([a-z][a-z0-9_]*), "
+                    "true, false or a temporal operator (X, F, G, U)",
                 )
             i = j
             continue
@@ -147,7 +152,10 @@ class _Parser:
         token = self.current
         if token.kind != "end":
             if token.kind == ")":
-                raise LTLSyntaxError(self.text, token.position, "unbalanced ')': no '(' opens it")
+                raise LTLSyntaxError(
+                    self.text, token.position,
+                    "unbalanced ')': no '(' opens it; expected a binary operator or the end",
+                )
             raise LTLSyntaxError(
                 self.text, token.position,
                 f"unexpected {token.value!r} after a complete formula (trailing input); "
@@ -205,7 +213,8 @@ class _Parser:
             if self.current.kind != ")":
                 if self.current.kind == "end":
                     raise LTLSyntaxError(
-                        self.text, token.position, "unbalanced '(': it is never closed"
+                        self.text, token.position,
+                        "unbalanced '(': it is never closed; expected ')'",
                     )
                 raise self._fail("')' or a binary operator")
             self._advance()

@@ -10,7 +10,9 @@ Families (the numbers are inclusive ranges, drawn uniformly):
 - ``Sequence_a_b``: one sequence of ``a..b`` single propositions, no proposition twice in a row.
 - ``Long_a_b`` (or ``Long_n``): one partially-ordered sequence of exactly n sub-goals, n in
   ``a..b`` (the same draw as ``Eventually_a_b_1_1``), for the paper's longer-task evaluation.
-- ``X_OR_Y[_OR_...]``: each sample comes from one of the parts, chosen uniformly.
+- ``X_OR_Y[_OR_...]``: as LTL2Action, one formula: a sample of each part joined by ``|``.
+- ``X_MIX_Y[_MIX_...]``: each sample comes from one of the parts, chosen uniformly (to train on
+  several families at once). ``_OR_`` binds tighter: ``A_OR_B_MIX_C`` mixes ``A | B`` with ``C``.
 
 Formulas go through the simplifying constructors, so a conjunct implied by another one (``F a`` next
 to ``F (a & F b)``, or two equal sequences) is absorbed: the task is the one LTL2Action would pose,
@@ -203,20 +205,35 @@ class LongTaskSampler(EventuallySampler):
                          name=f"Long_{min_goals}_{max_goals}")
 
 
-class MixtureSampler(TaskSampler):
-    """``X_OR_Y``: each sample comes from one sub-sampler, picked uniformly."""
+class _Combination(TaskSampler):
+    separator = ""
 
     def __init__(self, samplers: Sequence[TaskSampler]) -> None:
         if not samplers:
-            raise ValueError("a mixture needs at least one sampler")
+            raise ValueError(f"{type(self).__name__} needs at least one sampler")
         props = samplers[0].propositions
         if any(s.propositions != props for s in samplers):
-            raise ValueError("all samplers of a mixture must share one proposition list")
-        super().__init__(props, "_OR_".join(s.name for s in samplers))
+            raise ValueError("all combined samplers must share one proposition list")
+        super().__init__(props, self.separator.join(s.name for s in samplers))
         self.samplers = tuple(samplers)
+
+
+class MixtureSampler(_Combination):
+    """``X_MIX_Y``: each sample comes from one sub-sampler, picked uniformly."""
+
+    separator = "_MIX_"
 
     def sample(self, rng: np.random.Generator) -> Formula:
         return self.samplers[int(rng.integers(len(self.samplers)))].sample(rng)
+
+
+class DisjunctionSampler(_Combination):
+    """``X_OR_Y``: a sample of each sub-sampler, joined by ``|`` (LTL2Action's OrSampler)."""
+
+    separator = "_OR_"
+
+    def sample(self, rng: np.random.Generator) -> Formula:
+        return Or(*(s.sample(rng) for s in self.samplers))
 
 
 # --------------------------------------------------------------------------- names
@@ -255,15 +272,18 @@ def make_sampler(name: str, propositions: Sequence[str]) -> TaskSampler:
     """The sampler called ``name`` (e.g. ``Until_1_3_1_2_OR_Eventually_1_5_1_4``)."""
     if not isinstance(name, str) or not name.strip():
         raise ValueError(f"empty task sampler name {name!r}; known families:\n{known_families()}")
-    parts = re.split(r"_OR_", name.strip(), flags=re.IGNORECASE)
-    samplers = [_make_part(part.strip(), name, propositions) for part in parts]
-    return samplers[0] if len(samplers) == 1 else MixtureSampler(samplers)
+    mixed = []
+    for mix_part in re.split(r"_MIX_", name.strip(), flags=re.IGNORECASE):
+        parts = re.split(r"_OR_", mix_part.strip(), flags=re.IGNORECASE)
+        samplers = [_make_part(part.strip(), name, propositions) for part in parts]
+        mixed.append(samplers[0] if len(samplers) == 1 else DisjunctionSampler(samplers))
+    return mixed[0] if len(mixed) == 1 else MixtureSampler(mixed)
 
 
 def _make_part(part: str, whole: str, propositions: Sequence[str]) -> TaskSampler:
     where = "" if part == whole else f" in {whole!r}"
     if not part:
-        raise ValueError(f"empty part around '_OR_'{where}; known families:\n"
+        raise ValueError(f"empty part around '_OR_' or '_MIX_'{where}; known families:\n"
                          f"{known_families()}")
     family_name, *tokens = part.split("_")
     family = FAMILIES.get(family_name.lower())

@@ -280,7 +280,7 @@ class PPO:
 
                 terms["grad_norm"] = grad_norm
                 for name, term in terms.items():
-                    sums[name] = sums.get(name, 0.0) + float(term)
+                    sums[name] = sums.get(name, 0.0) + float(term.detach())
                 count += 1
         # New weights: embeddings computed during the rollout are stale now.
         self.cache.clear()

@@ -1,0 +1,43 @@
+"""Environments as TL-MDPs: LetterWorld, the LTL bootcamp, and the task wrappers (single and
+batched) that turn any labelled environment into one. Importing this package registers the
+Gymnasium ids (see :mod:`lotus.envs.registration`).
+"""
+
+from lotus.envs.bootcamp import LTLBootcamp, LTLBootcampVec
+from lotus.envs.letterworld import LetterWorld
+from lotus.envs.letterworld_vec import LetterWorldVec
+from lotus.envs.maps import is_valid_map, parse_grid
+from lotus.envs.registration import (
+    ENV_IDS,
+    make_bootcamp,
+    make_bootcamp_vec,
+    make_letterworld_task,
+    make_letterworld_task_vec,
+    register_envs,
+)
+from lotus.envs.task_wrapper import TaskWrapper
+from lotus.envs.tasks import TASK_ID_SPACE, UnsupportedTaskError, check_task
+from lotus.envs.vec_task import BatchedWorld, VecTaskEnv
+
+register_envs()
+
+__all__ = [
+    "ENV_IDS",
+    "TASK_ID_SPACE",
+    "BatchedWorld",
+    "LTLBootcamp",
+    "LTLBootcampVec",
+    "LetterWorld",
+    "LetterWorldVec",
+    "TaskWrapper",
+    "UnsupportedTaskError",
+    "VecTaskEnv",
+    "check_task",
+    "is_valid_map",
+    "make_bootcamp",
+    "make_bootcamp_vec",
+    "make_letterworld_task",
+    "make_letterworld_task_vec",
+    "parse_grid",
+    "register_envs",
+]

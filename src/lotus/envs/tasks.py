@@ -1,0 +1,89 @@
+"""What single and batched task environments share: task sources, task checks, task seeding."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+from gymnasium import spaces
+
+from lotus.ltl.analysis import non_cosafe_part, propositions
+from lotus.ltl.formula import Formula
+from lotus.ltl.parser import parse
+from lotus.ltl.samplers import FixedTask, TaskSampler, make_sampler
+
+# The "task" entry of an observation: a Formula.id (see lotus.ltl.formula.formula_by_id). Ids are
+# per process, so the space bounds nothing but the dtype.
+TASK_ID_SPACE = spaces.Discrete(np.iinfo(np.int64).max)
+
+# "Until_1_3_1_2", "Eventually_1_5_1_4_OR_Until_1_3_1_2", "Long_25": a family name, then numbers.
+_SAMPLER_NAME = re.compile(r"^[A-Z][A-Za-z]*_\d")
+
+# A second stream of the reset seed, so the task draws never correlate with the world's.
+_TASK_STREAM = 1
+
+TaskSpec = TaskSampler | Formula | str
+
+
+class UnsupportedTaskError(ValueError):
+    """A task the environment cannot pose: unknown propositions, not co-safe, or already decided."""
+
+
+def as_sampler(task: TaskSpec, env_propositions: Sequence[str]) -> TaskSampler:
+    """A sampler from a sampler, a formula, a sampler name (``Until_1_3_1_2``) or formula text.
+
+    A string is a sampler name when it starts with a capitalised family name and a number;
+    anything else is parsed as an LTL formula.
+    """
+    if isinstance(task, TaskSampler):
+        return task
+    if isinstance(task, Formula):
+        return FixedTask(task)
+    if isinstance(task, str):
+        if _SAMPLER_NAME.match(task.strip()):
+            return make_sampler(task, list(env_propositions))
+        return FixedTask(parse(task))
+    raise TypeError(f"a task must be a TaskSampler, a Formula or a string, got {type(task)}")
+
+
+def check_task(task: Formula, env_propositions: Iterable[str], env_name: str) -> None:
+    """Raise :class:`UnsupportedTaskError` unless ``env_name`` can pose ``task``."""
+    if task.is_constant:
+        raise UnsupportedTaskError(
+            f"task {task.text!r} is already decided; a task must still need progressing")
+    unlabelled = propositions(task) - set(env_propositions)
+    if unlabelled:
+        raise UnsupportedTaskError(
+            f"task {task.text!r} uses {sorted(unlabelled)}, which {env_name} does not label "
+            f"(it labels {sorted(env_propositions)})")
+    part = non_cosafe_part(task)
+    if part is not None:
+        raise UnsupportedTaskError(
+            f"task {task.text!r} is not co-safe: its part {part.text!r} can never be satisfied "
+            "in finitely many steps (no G, negation only on propositions)")
+
+
+class TaskChecker:
+    """:func:`check_task`, remembered per formula (sampled tasks repeat)."""
+
+    def __init__(self, env_propositions: Iterable[str], env_name: str) -> None:
+        self.propositions = frozenset(env_propositions)
+        self.env_name = env_name
+        self._ok: set[int] = set()
+
+    def __call__(self, task: Formula) -> Formula:
+        if task.id not in self._ok:
+            check_task(task, self.propositions, self.env_name)
+            self._ok.add(task.id)
+        return task
+
+
+def task_rng(seed: int | None) -> np.random.Generator:
+    """The generator of task draws for an env reset with ``seed`` (fresh entropy for None)."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_TASK_STREAM,)))
+
+
+def env_name(env: object) -> str:
+    spec = getattr(env, "spec", None)
+    return spec.id if spec is not None else type(env).__name__

@@ -1,0 +1,178 @@
+"""The batched TL-MDP: N labelled worlds, one task each, auto-reset, all in numpy arrays.
+
+Contract (PPO and the evaluators are written against it):
+
+- ``reset(seed=None) -> (obs, info)``; env ``i`` is seeded with ``seed + i`` and then behaves
+  exactly like a single :class:`~lotus.envs.task_wrapper.TaskWrapper` env reset with that seed.
+- ``obs = {"obs": float32[N, ...] (the world's observation), "task": int64[N]}`` where ``task``
+  holds ``Formula.id`` s (``lotus.ltl.formula_by_id``) of the current formulas.
+- ``step(actions int64[N]) -> (obs, reward float32[N], terminated bool[N], truncated bool[N],
+  info)``. Finished envs are reset in the same call: the returned ``obs`` is already the new
+  episode's; the last observation of the finished one is ``info["final_obs"]``.
+- ``info`` arrays, all ``[N]``, valid where ``terminated | truncated``: ``episode_return``
+  (float32), ``episode_length`` (int64), ``success``, ``violation``, ``timeout`` (bool),
+  ``episode_task`` (int64, the id of the task the episode started with), and ``final_obs``
+  (a dict like ``obs``). ``info["label"]`` (int64[N], always valid) is the label id of this step,
+  ``env.label_sets[id]`` its propositions.
+- Attributes ``num_envs``, ``single_observation_space``, ``single_action_space``,
+  ``observation_space``, ``action_space``, ``propositions``, ``label_sets``, ``sampler``.
+
+Reward and termination follow eq. 1 as in the single wrapper (see :mod:`lotus.envs.task_wrapper`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from lotus.envs.progression_table import ProgressionTable
+from lotus.envs.tasks import TASK_ID_SPACE, TaskChecker, TaskSpec, as_sampler, task_rng
+from lotus.ltl.formula import Formula
+
+
+class BatchedWorld(Protocol):
+    """A batch of labelled environments without auto-reset (e.g. LetterWorldVec)."""
+
+    num_envs: int
+    propositions: tuple[str, ...]
+    label_sets: Sequence[frozenset[str]]  # label id -> true propositions
+    single_observation_space: gym.Space
+    single_action_space: gym.Space
+    render_mode: str | None
+
+    def reset_envs(self, index: np.ndarray, seeds: Sequence[int | None] | None = None) -> None:
+        """Start new episodes in envs ``index`` (re-seeded first when ``seeds`` is given)."""
+
+    def step_world(self, actions: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(env reward float32[N], terminated bool[N], truncated bool[N], label id int64[N])``."""
+
+    def observe(self, index: np.ndarray | None = None) -> np.ndarray:
+        """Observations of all envs, or of envs ``index``."""
+
+    def render(self, index: int = 0, caption: str = "") -> Any:
+        """A frame of env ``index``."""
+
+
+class VecTaskEnv(VectorEnv):
+    """Poses a task to every env of ``world`` and scores it with eq. 1 (see the module doc).
+
+    Args:
+        world: the batched labelled environment.
+        task: a TaskSampler, a fixed Formula, a sampler name or formula text.
+        task_reward: r_φ of eq. 1.
+        timeout_terminal: report the world's timeout as a termination instead of a truncation.
+        max_cached_formulas: size of the progression table before it is compacted.
+    """
+
+    def __init__(self, world: BatchedWorld, task: TaskSpec, *, task_reward: float = 1.0,
+                 timeout_terminal: bool = False, max_cached_formulas: int = 1 << 16) -> None:
+        self.world = world
+        self.num_envs = world.num_envs
+        self.propositions = tuple(world.propositions)
+        self.label_sets = world.label_sets
+        self.sampler = as_sampler(task, self.propositions)
+        self.task_reward = np.float32(task_reward)
+        self.timeout_terminal = timeout_terminal
+        self.metadata = {**getattr(world, "metadata", {}),
+                         "autoreset_mode": AutoresetMode.SAME_STEP}
+        self.render_mode = world.render_mode
+        self.single_observation_space = spaces.Dict({"obs": world.single_observation_space,
+                                                     "task": TASK_ID_SPACE})
+        self.single_action_space = world.single_action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._table = ProgressionTable(world.label_sets, max_cached_formulas)
+        self._check = TaskChecker(self.propositions, type(world).__name__)
+        n = self.num_envs
+        self._task_rngs: list[np.random.Generator] | None = None
+        self._state = np.zeros(n, dtype=np.int64)
+        self._return = np.zeros(n, dtype=np.float32)
+        self._length = np.zeros(n, dtype=np.int64)
+        self._episode_task = np.zeros(n, dtype=np.int64)
+        self._all = np.arange(n, dtype=np.int64)
+
+    def reset(self, *, seed: int | Sequence[int] | None = None,
+              options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict]:
+        if seed is None:
+            seeds = None
+        elif isinstance(seed, int | np.integer):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = [int(s) for s in seed]
+        if seeds is not None or self._task_rngs is None:
+            self._task_rngs = [task_rng(None if seeds is None else s) for s in
+                               (seeds or [None] * self.num_envs)]
+        self.world.reset_envs(self._all, seeds)
+        self._start_episodes(self._all)
+        return self._observation(), {}
+
+    def step(self, actions: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray,
+                                                  np.ndarray, dict[str, Any]]:
+        if self._task_rngs is None:
+            raise RuntimeError("call reset() before step()")
+        actions = np.asarray(actions, dtype=np.int64)
+        if actions.shape != (self.num_envs,):
+            raise ValueError(f"expected {self.num_envs} actions, got shape {actions.shape}")
+        if len(self._table) > self._table.max_states:
+            self._state = self._table.compact(self._state)
+        env_reward, env_terminated, env_truncated, labels = self.world.step_world(actions)
+        state = self._state = self._table.step(self._state, labels)
+        outcome = self._table.outcome[state]  # +1 TRUE, -1 FALSE, 0 undecided
+        reward = (env_reward + self.task_reward * outcome).astype(np.float32, copy=False)
+        success = outcome > 0
+        violation = outcome < 0
+        terminated = env_terminated | success | violation
+        timeout = env_truncated & ~terminated
+        if self.timeout_terminal:
+            terminated = terminated | timeout
+            truncated = np.zeros(self.num_envs, dtype=bool)
+        else:
+            truncated = timeout
+        self._return += reward
+        self._length += 1
+        done = terminated | truncated
+        final_task = self._table.ids[state]
+        final_obs = np.zeros((self.num_envs, *self.single_observation_space["obs"].shape),
+                             dtype=self.single_observation_space["obs"].dtype)
+        info: dict[str, Any] = {
+            "episode_return": self._return.copy(),
+            "episode_length": self._length.copy(),
+            "success": success,
+            "violation": violation,
+            "timeout": timeout,
+            "episode_task": self._episode_task.copy(),
+            "label": labels,
+            "final_obs": {"obs": final_obs, "task": final_task},
+        }
+        if done.any():
+            index = np.flatnonzero(done)
+            final_obs[index] = self.world.observe(index)
+            self.world.reset_envs(index)
+            self._start_episodes(index)
+        return self._observation(), reward, terminated, truncated, info
+
+    def formulas(self) -> list[Formula]:
+        """The current formula of every env."""
+        return [self._table.formula(s) for s in self._state.tolist()]
+
+    def render(self, index: int = 0) -> Any:
+        """A frame of env ``index`` with its current task as the caption."""
+        return self.world.render(index, f"task: {self._table.formula(int(self._state[index]))}")
+
+    def _start_episodes(self, index: np.ndarray) -> None:
+        rngs = self._task_rngs
+        tasks = [self._check(self.sampler.sample(rngs[i])) for i in index.tolist()]
+        self._state[index] = [self._table.state(f) for f in tasks]
+        self._episode_task[index] = [f.id for f in tasks]
+        self._return[index] = 0.0
+        self._length[index] = 0
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        return {"obs": self.world.observe(), "task": self._table.ids[self._state]}

@@ -1,0 +1,110 @@
+"""ZoneEnv factories and Gymnasium ids; importing this module does not import MuJoCo.
+
+=============================  ==========================================================
+``lotus/ZoneEnv-v0``           :class:`ZoneEnv` alone (no task, reward 0)
+``lotus/ZoneEnv-Task-v0``      ZoneEnv as a TL-MDP; ``gymnasium.make_vec`` gives the
+                               batched :class:`~lotus.envs.vec_task.VecTaskEnv`
+=============================  ==========================================================
+
+Keyword arguments: ``task`` (sampler name, formula text, TaskSampler or Formula; default
+``Eventually_1_3_1_2``, the i.i.d. ZoneEnv split), ``task_reward``, ``timeout_terminal``, and the
+world's :class:`~lotus.envs.zones.config.ZoneConfig` fields (``fixed_layout``, ``episode_length``
+...). For example::
+
+    env = gymnasium.make("lotus/ZoneEnv-Task-v0", task="F red & F yellow")
+    envs = gymnasium.make_vec("lotus/ZoneEnv-Task-v0", num_envs=16,
+                              vectorization_mode="vector_entry_point", task="Until_1_2_1_1")
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import gymnasium as gym
+import numpy as np
+
+if TYPE_CHECKING:
+    from lotus.envs.task_wrapper import TaskWrapper
+    from lotus.envs.tasks import TaskSpec
+    from lotus.envs.vec_task import VecTaskEnv
+
+DEFAULT_TASK = "Eventually_1_3_1_2"
+CONFIG_NAME = "zones"  # the env name in run configs (env.name=zones)
+PROPOSITIONS = ("black", "red", "white", "yellow")
+
+
+def make_zone_task(task: TaskSpec = DEFAULT_TASK, *, render_mode: str | None = None,
+                   task_reward: float = 1.0, timeout_terminal: bool = False,
+                   **world: Any) -> TaskWrapper:
+    """One ZoneEnv TL-MDP; ``world`` goes to :class:`ZoneEnv`."""
+    from lotus.envs.task_wrapper import TaskWrapper
+    from lotus.envs.zones.zone_env import ZoneEnv
+
+    return TaskWrapper(ZoneEnv(render_mode, **world), task, task_reward=task_reward,
+                       timeout_terminal=timeout_terminal)
+
+
+def make_zone_task_vec(num_envs: int = 16, task: TaskSpec = DEFAULT_TASK, *,
+                       render_mode: str | None = None, task_reward: float = 1.0,
+                       timeout_terminal: bool = False, **world: Any) -> VecTaskEnv:
+    """``num_envs`` ZoneEnv TL-MDPs on one MjModel; ``world`` goes to :class:`ZoneVec`."""
+    from lotus.envs.zones.zone_vec import ZoneVec
+
+    zone_vec = ZoneVec(num_envs, render_mode, **world)
+    return _continuous_task_env()(zone_vec, task, task_reward=task_reward,
+                                  timeout_terminal=timeout_terminal)
+
+
+def _continuous_task_env() -> type:
+    """VecTaskEnv, taught to pass float actions through.
+
+    Stop-gap: ``VecTaskEnv.step`` casts actions to int64 (LetterWorld's discrete moves). Until it
+    casts to the world's action space instead, the float actions are latched here and the world
+    reads them from the latch; everything else (tasks, progression, rewards, auto-reset) is
+    VecTaskEnv's own code.
+    """
+    from lotus.envs.vec_task import VecTaskEnv
+
+    class ContinuousVecTaskEnv(VecTaskEnv):
+        def __init__(self, world: Any, *args: Any, **kwargs: Any) -> None:
+            super().__init__(_LatchedActions(world), *args, **kwargs)
+
+        def step(self, actions: np.ndarray) -> tuple:
+            shape = (self.num_envs, *self.single_action_space.shape)
+            actions = np.asarray(actions, dtype=np.float32)
+            if actions.shape != shape:
+                raise ValueError(f"expected actions of shape {shape}, got {actions.shape}")
+            self.world.latched = actions
+            return super().step(np.zeros(self.num_envs, dtype=np.int64))
+
+    return ContinuousVecTaskEnv
+
+
+class _LatchedActions:
+    """A BatchedWorld proxy whose ``step_world`` uses the latched float actions."""
+
+    def __init__(self, world: Any) -> None:
+        self.inner = world
+        self.latched: np.ndarray | None = None
+
+    def step_world(self, _ignored: np.ndarray) -> tuple:
+        return self.inner.step_world(self.latched)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.inner, name)
+
+
+_HERE = __name__
+ZONE_ENV_IDS: dict[str, dict[str, str]] = {
+    "lotus/ZoneEnv-v0": {"entry_point": "lotus.envs.zones.zone_env:ZoneEnv"},
+    "lotus/ZoneEnv-Task-v0": {"entry_point": f"{_HERE}:make_zone_task",
+                              "vector_entry_point": f"{_HERE}:make_zone_task_vec"},
+}
+
+
+def register_zone_envs() -> None:
+    """Register the ZoneEnv ids with Gymnasium (safe to repeat)."""
+    for env_id, entry in ZONE_ENV_IDS.items():
+        if env_id not in gym.registry:
+            # ZoneEnv counts its own episode length, so no TimeLimit wrapper is added.
+            gym.register(id=env_id, **entry)

@@ -1,0 +1,104 @@
+"""``lotus train`` and ``lotus eval`` (wired into ``lotus.cli``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+TRAIN_EPILOG = """\
+extra arguments are config overrides, key=value with dotted keys, e.g.
+  ppo.lr=1e-3 env.num_envs=8 encoder.options.hidden=64 log.tensorboard=false
+precedence: defaults < --config file < flags < overrides. The resolved config is written to
+<out>/config.yaml."""
+
+
+def _train_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="lotus train", description="Train a PPO agent on LTL tasks.",
+                                epilog=TRAIN_EPILOG,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--config", help="YAML or JSON config file")
+    p.add_argument("--env", help="environment (default letterworld)")
+    p.add_argument("--tasks", help="task sampler name or one formula (default Eventually_1_5_1_4)")
+    p.add_argument("--encoder", help="task encoder (default rgtn; see lotus.encoders.available())")
+    p.add_argument("--frames", help="environment frames to train for (e.g. 2e6)")
+    p.add_argument("--seed", help="random seed (default 1)")
+    p.add_argument("--out", help="run folder (default runs/<env>-<encoder>-<tasks>-s<seed>)")
+    p.add_argument("--device", help="cpu (default) or cuda")
+    p.add_argument("--threads", help="torch CPU threads (default: one per core)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the run in --out from its last checkpoint")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("overrides", nargs="*", metavar="key=value")
+    return p
+
+
+def train_main(argv: Sequence[str]) -> int:
+    from lotus.experiments.config import resolve
+    from lotus.experiments.train import train
+
+    args = _train_parser().parse_args(list(argv))
+    flags = {"env.name": args.env, "env.tasks": args.tasks, "encoder.name": args.encoder,
+             "frames": args.frames, "seed": args.seed, "out": args.out, "device": args.device,
+             "threads": args.threads}
+    if args.no_progress:
+        flags["log.progress"] = False
+    cfg = resolve(args.config, args.overrides, **flags)
+    run = train(cfg, resume=args.resume)
+    last = run.history[-1] if run.history else {}
+    summary = {"run_dir": str(run.run_dir), "frames": run.frames, "updates": run.updates,
+               **{k: last[k] for k in ("return", "success_rate", "fps") if k in last}}
+    print(json.dumps(summary))
+    return 0
+
+
+def _eval_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="lotus eval", description="Evaluate a trained run.")
+    p.add_argument("run_dir", help="a run folder written by `lotus train`")
+    p.add_argument("--tasks", help="task sampler name or formula (default: the training tasks)")
+    p.add_argument("--episodes", type=int, default=100, help="episodes (default 100)")
+    p.add_argument("--seed", type=int, default=0, help="evaluation seed (default 0)")
+    p.add_argument("--num-envs", type=int, default=None, help="parallel envs (default as trained)")
+    p.add_argument("--deterministic", action="store_true", help="greedy actions")
+    p.add_argument("--device", default="cpu", help="cpu (default) or cuda")
+    p.add_argument("--json", dest="json_path", default=None,
+                   help="where to write the result (default <run_dir>/eval-<tasks>-s<seed>.json)")
+    p.add_argument("--record", default=None, metavar="OUT.gif",
+                   help="also write a few rendered episodes with the task as it progresses")
+    p.add_argument("--record-episodes", type=int, default=3)
+    return p
+
+
+def eval_main(argv: Sequence[str]) -> int:
+    import torch
+
+    from lotus.api import load
+    from lotus.experiments.train import configure_torch
+
+    args = _eval_parser().parse_args(list(argv))
+    if args.episodes <= 0:
+        raise ValueError(f"--episodes: expected a positive integer, got {args.episodes}")
+    trained = load(args.run_dir, device=args.device)
+    configure_torch(trained.config)
+    result = trained.evaluate(tasks=args.tasks, episodes=args.episodes, seed=args.seed,
+                              num_envs=args.num_envs, deterministic=args.deterministic)
+    result["run_dir"] = str(args.run_dir)
+    result["encoder"] = trained.config.encoder.name
+    tasks = "".join(c if c.isalnum() or c in "_-" else "_" for c in result["tasks"])[:40]
+    path = Path(args.json_path or Path(args.run_dir) / f"eval-{tasks}-s{args.seed}.json")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(result, indent=2) + "\n")
+    if args.record:
+        from lotus.experiments.record import record
+
+        with torch.inference_mode():
+            record(trained.agent, trained.config, args.record, tasks=args.tasks,
+                   episodes=args.record_episodes, seed=args.seed,
+                   deterministic=args.deterministic)
+        result["record"] = args.record
+    result["json"] = str(path)
+    json.dump(result, sys.stdout, indent=2)
+    print()
+    return 0

@@ -1,0 +1,90 @@
+"""``RepresentationConfig``: every knob of the LOTUS add-on, validated on construction.
+
+The defaults are reasoned starting points, not measured optima (they are to be tuned):
+
+- ``encoder_grad="tlpg+bisim"``: LOTUS as published; the RL loss does not reach the encoder.
+- ``tlpg_weight=0.1``: the TLPG gradient on the mean is r̃·ε/ϱ per dimension, i.e. ~10× r̃ at
+  ϱ = 0.1, so it is scaled down to the size of a PPO policy-loss gradient.
+- ``bisim_weight=0.5``: DBC's ``bisim_coef``.
+- ``dynamics_weight=1.0``: the dynamics model only feeds the bisimulation target, and its
+  parameters are its own, so its weight only sets its learning rate.
+- ``tlpg_signal="reward"``: eq. (3) as written.
+- ``init_std=0.1, min_std=0.01, max_std=1.0``: encoder outputs (RGTN's LayerNorm → Linear) are
+  O(1) per dimension, so 0.1 is noise that explores without drowning the task.
+- ``gamma=0.99``: DBC's discount for the bisimulation target (must be < 1 for the metric to
+  exist); set it to the RL discount of the run (LetterWorld 0.94, ZoneEnv 0.998).
+- ``dynamics_hidden=[256]``: one hidden layer, DBC's transition model shape at half the width.
+- ``pairs="permutation"``: DBC's pairing; ``"all"`` uses every pair of the batch (B² work).
+- ``bisim_latent="sample"``: eq. (7) puts the distance on sampled ψ̂_π (reparameterised, so
+  ϱ is shaped too); ``"mean"`` puts it on ψ̂ as DBC does.
+- ``sample_at_eval=False``: evaluate on the mean ψ̂ (the policy's mode).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from lotus.representation.bisimulation import PAIRS
+from lotus.representation.losses import TLPG_SIGNALS
+
+# Which loss terms may change the encoder, per routing choice.
+ROUTES: dict[str, frozenset[str]] = {
+    "rl": frozenset({"rl"}),
+    "tlpg": frozenset({"tlpg"}),
+    "tlpg+bisim": frozenset({"tlpg", "bisim"}),
+    "all": frozenset({"rl", "tlpg", "bisim"}),
+}
+BISIM_LATENTS = ("sample", "mean")
+
+
+@dataclass
+class RepresentationConfig:
+    encoder_grad: str = "tlpg+bisim"  # rl | tlpg | tlpg+bisim | all
+    tlpg_weight: float = 0.1
+    bisim_weight: float = 0.5
+    dynamics_weight: float = 1.0
+    tlpg_signal: str = "reward"  # reward | return | advantage
+    init_std: float = 0.1
+    min_std: float = 0.01
+    max_std: float = 1.0
+    gamma: float = 0.99
+    dynamics_hidden: list[int] = field(default_factory=lambda: [256])
+    pairs: str = "permutation"  # permutation | all
+    bisim_latent: str = "sample"  # sample | mean
+    sample_at_eval: bool = False
+
+    def __post_init__(self) -> None:
+        _choice("encoder_grad", self.encoder_grad, list(ROUTES))
+        _choice("tlpg_signal", self.tlpg_signal, TLPG_SIGNALS)
+        _choice("pairs", self.pairs, PAIRS)
+        _choice("bisim_latent", self.bisim_latent, BISIM_LATENTS)
+        for name in ("tlpg_weight", "bisim_weight", "dynamics_weight"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"representation.{name}: must be >= 0, got {getattr(self, name)}")
+        if not 0.0 < self.min_std < self.init_std < self.max_std:
+            raise ValueError("representation: need 0 < min_std < init_std < max_std, got "
+                             f"{self.min_std}, {self.init_std}, {self.max_std}")
+        if not 0.0 <= self.gamma < 1.0:
+            raise ValueError(f"representation.gamma: must be in [0, 1), got {self.gamma}")
+        self.dynamics_hidden = [int(h) for h in self.dynamics_hidden]
+        if any(h <= 0 for h in self.dynamics_hidden):
+            raise ValueError(f"representation.dynamics_hidden: positive widths, got "
+                             f"{self.dynamics_hidden}")
+
+    @property
+    def routes(self) -> frozenset[str]:
+        """The loss terms that reach the encoder: a subset of {rl, tlpg, bisim}."""
+        return ROUTES[self.encoder_grad]
+
+    def replace(self, **changes: Any) -> RepresentationConfig:
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def _choice(name: str, value: Any, choices: Any) -> None:
+    if value not in choices:
+        raise ValueError(f"representation.{name}: expected one of {list(choices)}, got {value!r}")

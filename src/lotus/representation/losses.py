@@ -1,0 +1,77 @@
+"""The TLPG loss of eq. (3), J = E[−log π^Θ(ψ̂_π | φ) · R̃], and the signals that may stand in
+for R̃, plus small rollout helpers (discounted returns, next-step alignment).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import Tensor
+
+TLPG_SIGNALS = ("reward", "return", "advantage")
+
+
+def tlpg_signal(
+    mode: str,
+    rewards: Tensor | None = None,
+    returns: Tensor | None = None,
+    advantages: Tensor | None = None,
+    values: Tensor | None = None,
+) -> Tensor:
+    """``[B]`` weight of each −log π term (detached).
+
+    ``"reward"`` (the paper's form): the TL-MDP reward r̃_t of Def. 1 (task reward ± r_φ when φ'
+    becomes true/false, plus any environment reward). ``"return"``: the discounted return G_t.
+    ``"advantage"``: ``advantages`` when given (e.g. the PPO's GAE), else ``returns − values``
+    when the critic's ``values`` are given, else ``returns − mean(returns)`` (a batch baseline).
+    """
+    if mode == "reward":
+        signal = _need(rewards, "rewards", mode)
+    elif mode == "return":
+        signal = _need(returns, "returns", mode)
+    elif mode == "advantage":
+        if advantages is not None:
+            signal = advantages
+        elif values is not None:
+            signal = _need(returns, "returns", mode) - values
+        else:
+            signal = _need(returns, "returns", mode)
+            signal = signal - signal.mean()
+    else:
+        raise ValueError(f"tlpg_signal: expected one of {list(TLPG_SIGNALS)}, got {mode!r}")
+    return signal.detach().reshape(-1)
+
+
+def _need(x: Tensor | None, name: str, mode: str) -> Tensor:
+    if x is None:
+        raise ValueError(f"tlpg_signal {mode!r} needs {name}")
+    return x
+
+
+def tlpg_loss(log_prob: Tensor, signal: Tensor) -> Tensor:
+    """Eq. (3) as a batch mean: REINFORCE on the stored ψ̂_π, the signal a constant."""
+    return -(log_prob * signal.detach().to(log_prob.dtype)).mean()
+
+
+def discounted_returns(rewards: Tensor, ends: Tensor, gamma: float,
+                       bootstrap: Tensor | None = None) -> Tensor:
+    """``[T, N]`` G_t = r_t + γ (1 − end_t) G_{t+1}; ``bootstrap [N]`` is G after the last step
+    (0 when omitted: a truncated rollout then under-counts its last, unfinished episodes)."""
+    out = torch.zeros_like(rewards)
+    following = torch.zeros_like(rewards[0]) if bootstrap is None else bootstrap
+    alive = 1.0 - ends.to(rewards.dtype)
+    for t in reversed(range(rewards.shape[0])):
+        following = rewards[t] + gamma * alive[t] * following
+        out[t] = following
+    return out
+
+
+def next_step(per_step: np.ndarray | Tensor, last: np.ndarray | Tensor) -> np.ndarray | Tensor:
+    """``[T, N, ...]`` → the value at step t + 1 for every t, with ``last [N, ...]`` (the value for
+    the observation after the rollout) as the final row. Turns a stored per-step mean ψ̂_t into the
+    dynamics target ψ̂_{t+1}; rows where the episode ended then hold the next episode's first
+    value, which the ``ends`` mask discards."""
+    if isinstance(per_step, Tensor):
+        last_t = torch.as_tensor(last, dtype=per_step.dtype, device=per_step.device)
+        return torch.cat([per_step[1:], last_t.unsqueeze(0)], dim=0)
+    return np.concatenate([per_step[1:], np.asarray(last, dtype=per_step.dtype)[None]], axis=0)

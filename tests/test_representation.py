@@ -1,0 +1,423 @@
+"""lotus.representation: TLPG task policy, latent dynamics, bisimulation loss, routing, variants."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from lotus.representation import (
+    LatentDynamics,
+    RepresentationBatch,
+    RepresentationConfig,
+    TaskPolicy,
+    TaskRepresentation,
+    bisimulation_loss,
+    discounted_returns,
+    next_step,
+    tlpg_loss,
+    tlpg_signal,
+    total,
+    variant,
+    variants,
+    w2_diag_gaussian,
+)
+
+D, A = 4, 3  # latent size, discrete actions
+
+
+def gen(seed: int = 0) -> torch.Generator:
+    return torch.Generator().manual_seed(seed)
+
+
+def make_batch(mean: torch.Tensor, seed: int = 0, ends_every: int = 5) -> RepresentationBatch:
+    g = gen(seed)
+    b = mean.shape[0]
+    rewards = torch.randint(-1, 2, (b,), generator=g).float()
+    ends = torch.zeros(b, dtype=torch.bool)
+    ends[::ends_every] = True
+    return RepresentationBatch(
+        mean=mean,
+        psi_pi=mean.detach() + 0.1 * torch.randn(mean.shape, generator=g),
+        actions=torch.randint(0, A, (b,), generator=g),
+        rewards=rewards,
+        next_mean=torch.randn(mean.shape, generator=g),
+        ends=ends,
+        returns=torch.randn(b, generator=g),
+    )
+
+
+# ----------------------------------------------------------------------------- W2
+
+
+def _sqrtm(m: torch.Tensor) -> torch.Tensor:
+    vals, vecs = torch.linalg.eigh(m)
+    return vecs @ torch.diag(vals.clamp_min(0).sqrt()) @ vecs.T
+
+
+def _w2_bures(mu1, cov1, mu2, cov2) -> float:
+    """The general Gaussian W2 (Bures) formula with numeric matrix square roots."""
+    root2 = _sqrtm(cov2)
+    cross = _sqrtm(root2 @ cov1 @ root2)
+    sq = (mu1 - mu2).pow(2).sum() + torch.trace(cov1 + cov2 - 2 * cross)
+    return float(sq.clamp_min(0).sqrt())
+
+
+def test_w2_matches_general_gaussian_formula():
+    g = gen(1)
+    for _ in range(5):
+        mu1, mu2 = torch.randn(6, generator=g, dtype=torch.float64), torch.randn(
+            6, generator=g, dtype=torch.float64)
+        s1 = torch.rand(6, generator=g, dtype=torch.float64) + 0.1
+        s2 = torch.rand(6, generator=g, dtype=torch.float64) + 0.1
+        expected = _w2_bures(mu1, torch.diag(s1**2), mu2, torch.diag(s2**2))
+        assert float(w2_diag_gaussian(mu1, s1, mu2, s2)) == pytest.approx(expected, rel=1e-9)
+
+
+def test_w2_1d_matches_quantile_integral():
+    # In 1-D, W2 is the L2 distance between quantile functions: an independent numeric check.
+    normal = torch.distributions.Normal(0.0, 1.0)
+    u = (torch.arange(200_000, dtype=torch.float64) + 0.5) / 200_000
+    q = normal.icdf(u.float()).double()
+    m1, s1, m2, s2 = 0.3, 0.5, -1.1, 1.7
+    numeric = math.sqrt(float(((m1 + s1 * q) - (m2 + s2 * q)).pow(2).mean()))
+    closed = float(w2_diag_gaussian(torch.tensor([m1]), torch.tensor([s1]),
+                                    torch.tensor([m2]), torch.tensor([s2])))
+    assert closed == pytest.approx(numeric, rel=1e-3)
+
+
+def test_w2_zero_for_identical_gaussians_with_finite_grad():
+    mu = torch.randn(3, D, requires_grad=True)
+    sigma = torch.rand(3, D) + 0.1
+    w = w2_diag_gaussian(mu, sigma, mu, sigma)
+    assert torch.equal(w, torch.zeros(3))
+    w.sum().backward()
+    assert torch.isfinite(mu.grad).all()
+
+
+# ----------------------------------------------------------------------------- bisimulation
+
+
+def test_bisim_zero_when_distances_equal_target_positive_otherwise():
+    g = gen(2)
+    gamma = 0.9
+    rewards = torch.tensor([1.0, 0.0, -1.0, 0.5])
+    next_mu, next_sigma = torch.randn(4, D, generator=g), torch.rand(4, D, generator=g) + 0.1
+    perm = torch.tensor([1, 0, 3, 2])  # two symmetric pairs
+    target = (rewards - rewards[perm]).abs() + gamma * w2_diag_gaussian(
+        next_mu, next_sigma, next_mu[perm], next_sigma[perm])
+    z = torch.zeros(4, D)
+    z[1, 0] = target[0]  # L1 distance along one axis equals the target
+    z[2] = 5.0
+    z[3] = z[2]
+    z[3, 1] += target[2]
+    loss = bisimulation_loss(z, rewards, next_mu, next_sigma, gamma, pairs=perm)
+    assert float(loss) == pytest.approx(0.0, abs=1e-10)
+    z_off = z.clone()
+    z_off[1, 2] += 0.3
+    assert float(bisimulation_loss(z_off, rewards, next_mu, next_sigma, gamma, pairs=perm)) > 1e-3
+
+
+def test_bisim_transition_term_dropped_at_episode_ends():
+    rewards = torch.tensor([1.0, 0.0])
+    next_mu = torch.tensor([[0.0, 0.0], [3.0, 4.0]])
+    sigma = torch.ones(2, 2)
+    z = torch.tensor([[0.0, 0.0], [1.0, 0.0]])  # distance 1 = |r0 - r1|
+    perm = torch.tensor([1, 0])
+    ended = torch.tensor([True, False])
+    assert float(bisimulation_loss(z, rewards, next_mu, sigma, 0.9, perm, ~ended)) == 0.0
+    assert float(bisimulation_loss(z, rewards, next_mu, sigma, 0.9, perm)) > 0.0
+
+
+def test_bisim_all_pairs_matches_brute_force():
+    g = gen(3)
+    z = torch.randn(6, D, generator=g)
+    r = torch.randn(6, generator=g)
+    mu, sigma = torch.randn(6, D, generator=g), torch.rand(6, D, generator=g) + 0.1
+    valid = torch.tensor([True, True, False, True, True, False])
+    terms = []
+    for i in range(6):
+        for j in range(i + 1, 6):
+            w = float(w2_diag_gaussian(mu[i], sigma[i], mu[j], sigma[j]))
+            both = bool(valid[i] and valid[j])
+            target = abs(float(r[i] - r[j])) + 0.8 * w * both
+            terms.append((float((z[i] - z[j]).abs().sum()) - target) ** 2)
+    got = bisimulation_loss(z, r, mu, sigma, 0.8, pairs="all", valid=valid)
+    assert float(got) == pytest.approx(sum(terms) / len(terms), rel=1e-5)
+
+
+def test_bisim_gradient_does_not_reach_detached_target():
+    rep = TaskRepresentation(D, A, True, RepresentationConfig())
+    mean = torch.randn(16, D, requires_grad=True)
+    batch = make_batch(mean)
+    batch.rewards.requires_grad_(True)
+    batch.next_mean.requires_grad_(True)
+    rep.losses(batch, gen())["bisim"].backward()
+    assert mean.grad is not None and mean.grad.abs().sum() > 0
+    assert batch.rewards.grad is None
+    assert batch.next_mean.grad is None
+    assert all(p.grad is None for p in rep.dynamics.parameters())
+
+
+def test_bisim_unknown_pairs_mode():
+    with pytest.raises(ValueError, match="permutation"):
+        bisimulation_loss(torch.zeros(2, 1), torch.zeros(2), torch.zeros(2, 1),
+                          torch.ones(2, 1), 0.9, pairs="nearest")
+
+
+# ----------------------------------------------------------------------------- task policy
+
+
+def test_policy_log_prob_matches_torch_normal_and_init_std():
+    policy = TaskPolicy(D, init_std=0.3, min_std=0.01, max_std=2.0)
+    assert torch.allclose(policy.std, torch.full((D,), 0.3), atol=1e-6)
+    mean = torch.randn(5, D)
+    psi, logp = policy.sample(mean, gen())
+    ref = torch.distributions.Normal(mean, policy.std).log_prob(psi).sum(-1)
+    assert torch.allclose(logp, ref, atol=1e-5)
+    assert torch.allclose(policy.log_prob(mean, psi), ref, atol=1e-5)
+    assert not psi.requires_grad and not logp.requires_grad
+    assert torch.equal(policy.mode(mean), mean)
+
+
+def test_policy_std_stays_in_bounds():
+    policy = TaskPolicy(2, init_std=0.1, min_std=0.05, max_std=0.5)
+    with torch.no_grad():
+        policy.raw_log_std.copy_(torch.tensor([100.0, -100.0]))
+    assert float(policy.std[0]) == pytest.approx(0.5, rel=1e-5)
+    assert float(policy.std[1]) == pytest.approx(0.05, rel=1e-5)
+    with pytest.raises(ValueError):
+        TaskPolicy(2, init_std=1.0, min_std=0.01, max_std=0.5)
+
+
+@pytest.mark.parametrize("mode", ["reward", "advantage"])
+def test_tlpg_moves_mean_towards_higher_reward(mode):
+    torch.manual_seed(0)
+    g = gen(4)
+    target = torch.tensor([1.5, -1.0])
+    mean = nn.Parameter(torch.zeros(2))
+    policy = TaskPolicy(2, init_std=0.5, min_std=0.05, max_std=1.0)
+    opt = torch.optim.SGD([mean, *policy.parameters()], lr=0.02)
+    start = float((mean - target).norm())
+    for _ in range(300):
+        m = mean.expand(128, 2)
+        psi, _ = policy.sample(m, g)
+        reward = -(psi - target).norm(dim=-1)
+        signal = tlpg_signal(mode, rewards=reward, returns=reward)
+        loss = tlpg_loss(policy.log_prob(m, psi), signal)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert float((mean - target).norm()) < 0.15 * start
+
+
+def test_tlpg_signal_modes():
+    r = torch.tensor([1.0, 0.0, -1.0])
+    g_ = torch.tensor([2.0, 1.0, 0.0])
+    v = torch.tensor([0.5, 0.5, 0.5])
+    adv = torch.tensor([9.0, 8.0, 7.0])
+    assert torch.equal(tlpg_signal("reward", rewards=r), r)
+    assert torch.equal(tlpg_signal("return", returns=g_), g_)
+    assert torch.equal(tlpg_signal("advantage", returns=g_), g_ - 1.0)
+    assert torch.equal(tlpg_signal("advantage", returns=g_, values=v), g_ - v)
+    assert torch.equal(tlpg_signal("advantage", returns=g_, values=v, advantages=adv), adv)
+    with pytest.raises(ValueError, match=r"reward.*return.*advantage"):
+        tlpg_signal("q-value", rewards=r)
+    with pytest.raises(ValueError, match="returns"):
+        tlpg_signal("return", rewards=r)
+
+
+# ----------------------------------------------------------------------------- dynamics
+
+
+def test_dynamics_nll_decreases_on_linear_transition():
+    torch.manual_seed(0)
+    g = gen(5)
+    w = torch.randn(D, D, generator=g) * 0.5
+    b = torch.randn(A, D, generator=g)
+    model = LatentDynamics(D, A, discrete_actions=True, hidden=[64])
+    opt = torch.optim.Adam(model.parameters(), lr=3e-3)
+
+    def data(n: int):
+        psi = torch.randn(n, D, generator=g)
+        act = torch.randint(0, A, (n,), generator=g)
+        nxt = psi @ w + b[act] + 0.05 * torch.randn(n, D, generator=g)
+        return psi, act, nxt
+
+    test = data(512)
+    first = float(model.nll(*test))
+    for _ in range(300):
+        loss = model.nll(*data(128))
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    last = float(model.nll(*test))
+    assert last < first - 2.0
+    mu, _ = model(test[0], test[1])
+    assert float((mu - test[2]).pow(2).mean()) < 0.1 * float(test[2].var())
+
+
+def test_dynamics_masks_episode_ends_and_continuous_actions():
+    g = gen(6)
+    model = LatentDynamics(D, 2, discrete_actions=False, hidden=[16])
+    psi, act = torch.randn(8, D, generator=g), torch.randn(8, 2, generator=g)
+    nxt = torch.randn(8, D, generator=g)
+    valid = torch.tensor([True, False] * 4)
+    garbage = nxt.clone()
+    garbage[~valid] = 1e3
+    masked = model.nll(psi, act, garbage, valid)
+    assert float(masked) == pytest.approx(float(model.nll(psi[valid], act[valid], nxt[valid])),
+                                          rel=1e-6)
+
+
+# ----------------------------------------------------------------------------- routing
+
+
+class Stand:
+    """A real tiny encoder (Linear over task features) and RL heads over its output."""
+
+    def __init__(self, routing: str):
+        torch.manual_seed(0)
+        self.encoder = nn.Linear(5, D)
+        self.heads = nn.Linear(D, A)
+        self.rep = TaskRepresentation(D, A, True, RepresentationConfig(encoder_grad=routing))
+        self.x = torch.randn(32, 5)
+
+    def grads_from(self, which: str) -> bool:
+        """Whether the loss ``which`` (rl | tlpg | bisim) puts a nonzero grad on the encoder."""
+        for p in (*self.encoder.parameters(), *self.heads.parameters(),
+                  *self.rep.parameters()):
+            p.grad = None
+        mean = self.encoder(self.x)
+        batch = make_batch(mean)
+        if which == "rl":
+            logits = self.heads(self.rep.embed_for_policy(mean, batch.psi_pi))
+            loss = torch.distributions.Categorical(logits=logits).log_prob(batch.actions).mean()
+        else:
+            loss = self.rep.losses(batch, gen())[which]
+        if loss.requires_grad:
+            loss.backward()
+        return any(p.grad is not None and p.grad.abs().sum() > 0
+                   for p in self.encoder.parameters())
+
+
+@pytest.mark.parametrize("routing,reaches", [
+    ("rl", {"rl"}),
+    ("tlpg", {"tlpg"}),
+    ("tlpg+bisim", {"tlpg", "bisim"}),
+    ("all", {"rl", "tlpg", "bisim"}),
+])
+def test_gradient_routing(routing, reaches):
+    stand = Stand(routing)
+    for which in ("rl", "tlpg", "bisim"):
+        assert stand.grads_from(which) == (which in reaches), (routing, which)
+
+
+def test_embed_for_policy_value_is_the_stored_sample():
+    mean = torch.randn(6, D, requires_grad=True)
+    psi = torch.randn(6, D)
+    for routing in ("rl", "tlpg+bisim"):
+        rep = TaskRepresentation(D, A, True, RepresentationConfig(encoder_grad=routing))
+        out = rep.embed_for_policy(mean, psi)
+        assert torch.equal(out, psi)
+        assert out.requires_grad == (routing == "rl")
+        assert rep.embed_for_policy(mean).requires_grad == (routing == "rl")
+    rep = TaskRepresentation(D, A, True, RepresentationConfig())
+    assert torch.equal(rep.eval_embedding(mean), mean)
+    rep = TaskRepresentation(D, A, True, RepresentationConfig(sample_at_eval=True))
+    assert not torch.equal(rep.eval_embedding(mean, gen()), mean)
+
+
+def test_routing_with_rgtn_encoder():
+    from lotus import encoders
+    from lotus.ltl import parse
+    from lotus.ltl.vocabulary import Vocabulary
+
+    vocab = Vocabulary(list("abcd"))
+    enc = encoders.make("rgtn", vocab)
+    ids = np.array([parse(t).id for t in ["F a", "a U b", "F (a & F b)", "!c U d"] * 4])
+    heads = nn.Linear(enc.output_dim, A)
+    rep = TaskRepresentation(enc.output_dim, A, True, RepresentationConfig())
+    mean = enc.encode_ids(ids)
+    batch = make_batch(mean)
+    heads(rep.embed_for_policy(mean, batch.psi_pi)).sum().backward(retain_graph=True)
+    assert all(p.grad is None for p in enc.parameters())
+    assert heads.weight.grad is not None
+    rep.total(rep.losses(batch, gen())).backward()
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in enc.parameters())
+
+
+def test_total_weights_only_routed_terms():
+    cfg = RepresentationConfig(encoder_grad="tlpg", tlpg_weight=2.0, bisim_weight=3.0,
+                               dynamics_weight=0.5)
+    terms = {"tlpg": torch.tensor(1.0), "bisim": torch.tensor(10.0), "dynamics": torch.tensor(4.0)}
+    assert float(total(terms, cfg)) == pytest.approx(2.0 + 2.0)
+    assert float(total(terms, cfg.replace(encoder_grad="all"))) == pytest.approx(2 + 30 + 2)
+    with pytest.raises(ValueError, match="unknown loss"):
+        total({"ppo": torch.tensor(1.0)}, cfg)
+
+
+# ----------------------------------------------------------------------------- determinism
+
+
+def test_determinism_with_fixed_generator():
+    rep = TaskRepresentation(D, A, True, RepresentationConfig())
+    mean = torch.randn(16, D)
+    a, la = rep.sample(mean, gen(7))
+    b, lb = rep.sample(mean, gen(7))
+    assert torch.equal(a, b) and torch.equal(la, lb)
+    assert not torch.equal(a, rep.sample(mean, gen(8))[0])
+    batch = make_batch(mean)
+    l1, l2 = rep.losses(batch, gen(9)), rep.losses(batch, gen(9))
+    assert all(torch.equal(l1[k], l2[k]) for k in l1)
+    assert not torch.equal(l1["bisim"], rep.losses(batch, gen(10))["bisim"])
+
+
+# ----------------------------------------------------------------------------- variants & config
+
+
+def test_variants_resolve():
+    assert variant("rgtn") == ("rgtn", None)
+    enc, cfg = variant("tlpg")
+    assert enc == "rgtn" and cfg.encoder_grad == "tlpg" and cfg.bisim_weight == 0.0
+    enc, cfg = variant("lotus")
+    assert enc == "rgtn" and cfg.encoder_grad == "tlpg+bisim" and cfg.bisim_weight > 0
+    enc, cfg = variant("rgcn+lotus")
+    assert enc == "rgcn" and cfg.encoder_grad == "tlpg+bisim"
+    enc, cfg = variant("GAT+tlpg")
+    assert enc == "gat" and cfg.encoder_grad == "tlpg"
+    assert variant("lstm") == ("lstm", None)
+    assert variant("mine+lotus", encoders=["mine"])[0] == "mine"
+    assert "rgcn+lotus" in variants() and "none+lotus" not in variants()
+    for bad in ["", "rgtn+bisim", "rgnc+lotus", "none+lotus", "lotus+rgtn", "mine"]:
+        with pytest.raises(ValueError):
+            variant(bad)
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match=r"'rl', 'tlpg', 'tlpg\+bisim', 'all'"):
+        RepresentationConfig(encoder_grad="bisim")
+    with pytest.raises(ValueError, match="tlpg_signal"):
+        RepresentationConfig(tlpg_signal="q")
+    with pytest.raises(ValueError, match="gamma"):
+        RepresentationConfig(gamma=1.0)
+    with pytest.raises(ValueError, match="min_std"):
+        RepresentationConfig(init_std=5.0)
+    assert RepresentationConfig().routes == frozenset({"tlpg", "bisim"})
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def test_discounted_returns_and_next_step():
+    r = torch.tensor([[1.0], [0.0], [2.0], [1.0]])
+    ends = torch.tensor([[0.0], [1.0], [0.0], [0.0]])
+    out = discounted_returns(r, ends, 0.5, bootstrap=torch.tensor([4.0]))
+    assert out[:, 0].tolist() == [1.0, 0.0, 2.0 + 0.5 * (1 + 0.5 * 4), 1 + 0.5 * 4]
+    per = np.arange(6, dtype=np.float32).reshape(3, 2)
+    assert next_step(per, np.array([9, 9])).tolist() == [[2, 3], [4, 5], [9, 9]]
+    t = torch.arange(6.0).reshape(3, 2)
+    assert next_step(t, torch.tensor([9.0, 9.0])).tolist() == [[2, 3], [4, 5], [9, 9]]
