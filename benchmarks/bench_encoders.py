@@ -94,7 +94,8 @@ def main() -> None:
 
         no_grad = time_call(rollout, device, args.repeats)
         with_grad = time_call(update, device, args.repeats)
-        print(f"{name:<12}{n_params:>9}{enc.output_dim:>5}  {no_grad[0]:>15.2f} / {no_grad[1]:>6.2f}"
+        print(f"{name:<12}{n_params:>9}{enc.output_dim:>5}"
+              f"  {no_grad[0]:>15.2f} / {no_grad[1]:>6.2f}"
               f"  {with_grad[0]:>15.2f} / {with_grad[1]:>6.2f}")
 
 

@@ -63,7 +63,7 @@ def test_vocabulary_equality_hash_and_pickle(vocab):
 def test_vocabulary_rejects_bad_propositions():
     with pytest.raises(ValueError, match="duplicate"):
         Vocabulary(["a", "b", "a"])
-    with pytest.raises(ValueError, match="collide"):
+    with pytest.raises(ValueError, match="operator name"):
         Vocabulary(["a", "until"])
     with pytest.raises(ValueError, match="invalid proposition"):
         Vocabulary(["A"])

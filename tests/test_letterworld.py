@@ -73,6 +73,16 @@ def test_sampled_maps_hold_each_letter_twice_and_are_valid():
         assert reference_valid(grid, 7, len(PROPS))
 
 
+def test_letters_are_placed_in_random_order():
+    env = LetterWorld()
+    env.reset(seed=0)
+    first_letters = set()
+    for _ in range(40):
+        first_letters.add(int(env.grid[env.grid < len(PROPS)][0]))  # lowest occupied cell
+        env.reset()
+    assert len(first_letters) > 6
+
+
 def test_map_sampler_streams_do_not_depend_on_batch_company():
     sampler = MapSampler(7, [PROPS.index(c) for c in DEFAULT_LETTERS], len(PROPS))
     alone = sampler.draw([np.random.default_rng(5)], [[]])
@@ -153,6 +163,13 @@ def test_fixed_and_new_maps():
     again = LetterWorld()
     again.reset(seed=1)
     assert np.array_equal(again.grid, maps[0])  # same seed, same map
+
+
+def test_impossible_map_settings_fail_instead_of_looping():
+    with pytest.raises(ValueError, match="no valid 4x4 map"):
+        LetterWorld(size=4, letters="aabbccddeeffggh").reset(seed=0)  # 15 letters, 1 free cell
+    with pytest.raises(ValueError, match="do not fit"):
+        LetterWorld(size=4, letters="aabbccddeeffgghh")
 
 
 def test_hand_built_maps_are_checked():

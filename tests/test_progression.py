@@ -522,6 +522,23 @@ def test_progress_is_cached_and_label_type_does_not_matter() -> None:
     assert progress(task, frozenset()) is task
 
 
+def test_progress_results_are_stored_on_the_formula() -> None:
+    """White-box: interning alone would make the results above identical, so look at the cache
+    itself (one entry per distinct label, whatever type the label came in)."""
+    task = parse("F (zz_a & F (zz_b | zz_c))")
+    assert task._progress == {}
+    first = progress(task, ["zz_a"])
+    assert task._progress == {frozenset({"zz_a"}): first}
+    progress(task, {"zz_a"})
+    progress(task, ("zz_a", "zz_a"))
+    assert len(task._progress) == 1
+    progress(task, frozenset({"zz_b"}))
+    assert len(task._progress) == 2
+    # Sub-formulas are cached too, on their own nodes.
+    inner = task.args[0]
+    assert frozenset({"zz_a"}) in inner._progress
+
+
 def test_progress_word() -> None:
     task = parse("F (a & F b)")
     assert progress_word(task, []) is task

@@ -24,6 +24,7 @@ from lotus.representation import (
     variant,
     variants,
     w2_diag_gaussian,
+    weighted,
 )
 
 D, A = 4, 3  # latent size, discrete actions
@@ -162,6 +163,24 @@ def test_bisim_gradient_does_not_reach_detached_target():
     assert all(p.grad is None for p in rep.dynamics.parameters())
 
 
+def test_bisim_term_follows_eq7_on_sampled_latents():
+    # Eq. (7): the distance is on reparameterised samples ψ̂_π and P̂ is queried at (ψ̂_π, a).
+    rep = TaskRepresentation(D, A, True, RepresentationConfig(gamma=0.9))
+    batch = make_batch(torch.randn(12, D))
+    got = rep.losses(batch, gen(3))["bisim"]
+    g = gen(3)
+    z = rep.policy.rsample(batch.mean, g)
+    mu, sigma = rep.dynamics(batch.psi_pi, batch.actions)
+    want = bisimulation_loss(z, batch.rewards, mu, sigma, 0.9, "permutation", ~batch.ends, g)
+    assert torch.allclose(got, want)
+    on_mean = TaskRepresentation(D, A, True, RepresentationConfig(bisim_latent="mean"))
+    on_mean.load_state_dict(rep.state_dict())
+    g = gen(3)
+    want = bisimulation_loss(batch.mean, batch.rewards, mu, sigma, 0.99, "permutation",
+                             ~batch.ends, g)
+    assert torch.allclose(on_mean.losses(batch, gen(3))["bisim"], want)
+
+
 def test_bisim_unknown_pairs_mode():
     with pytest.raises(ValueError, match="permutation"):
         bisimulation_loss(torch.zeros(2, 1), torch.zeros(2), torch.zeros(2, 1),
@@ -187,8 +206,9 @@ def test_policy_std_stays_in_bounds():
     policy = TaskPolicy(2, init_std=0.1, min_std=0.05, max_std=0.5)
     with torch.no_grad():
         policy.raw_log_std.copy_(torch.tensor([100.0, -100.0]))
-    assert float(policy.std[0]) == pytest.approx(0.5, rel=1e-5)
-    assert float(policy.std[1]) == pytest.approx(0.05, rel=1e-5)
+    std = policy.std.detach()
+    assert float(std[0]) == pytest.approx(0.5, rel=1e-5)
+    assert float(std[1]) == pytest.approx(0.05, rel=1e-5)
     with pytest.raises(ValueError):
         TaskPolicy(2, init_std=1.0, min_std=0.01, max_std=0.5)
 
@@ -201,7 +221,7 @@ def test_tlpg_moves_mean_towards_higher_reward(mode):
     mean = nn.Parameter(torch.zeros(2))
     policy = TaskPolicy(2, init_std=0.5, min_std=0.05, max_std=1.0)
     opt = torch.optim.SGD([mean, *policy.parameters()], lr=0.02)
-    start = float((mean - target).norm())
+    start = float((mean - target).norm().detach())
     for _ in range(300):
         m = mean.expand(128, 2)
         psi, _ = policy.sample(m, g)
@@ -211,7 +231,7 @@ def test_tlpg_moves_mean_towards_higher_reward(mode):
         opt.zero_grad()
         loss.backward()
         opt.step()
-    assert float((mean - target).norm()) < 0.15 * start
+    assert float((mean - target).norm().detach()) < 0.05 * start
 
 
 def test_tlpg_signal_modes():
@@ -238,7 +258,7 @@ def test_dynamics_nll_decreases_on_linear_transition():
     g = gen(5)
     w = torch.randn(D, D, generator=g) * 0.5
     b = torch.randn(A, D, generator=g)
-    model = LatentDynamics(D, A, discrete_actions=True, hidden=[64])
+    model = LatentDynamics(D, A, discrete_actions=True, hidden=[32])
     opt = torch.optim.Adam(model.parameters(), lr=3e-3)
 
     def data(n: int):
@@ -248,16 +268,16 @@ def test_dynamics_nll_decreases_on_linear_transition():
         return psi, act, nxt
 
     test = data(512)
-    first = float(model.nll(*test))
-    for _ in range(300):
+    first = float(model.nll(*test).detach())
+    for _ in range(150):
         loss = model.nll(*data(128))
         opt.zero_grad()
         loss.backward()
         opt.step()
-    last = float(model.nll(*test))
+    last = float(model.nll(*test).detach())
     assert last < first - 2.0
     mu, _ = model(test[0], test[1])
-    assert float((mu - test[2]).pow(2).mean()) < 0.1 * float(test[2].var())
+    assert float((mu - test[2]).pow(2).mean().detach()) < 0.1 * float(test[2].var())
 
 
 def test_dynamics_masks_episode_ends_and_continuous_actions():
@@ -269,8 +289,8 @@ def test_dynamics_masks_episode_ends_and_continuous_actions():
     garbage = nxt.clone()
     garbage[~valid] = 1e3
     masked = model.nll(psi, act, garbage, valid)
-    assert float(masked) == pytest.approx(float(model.nll(psi[valid], act[valid], nxt[valid])),
-                                          rel=1e-6)
+    unmasked = model.nll(psi[valid], act[valid], nxt[valid])
+    assert masked.item() == pytest.approx(unmasked.item(), rel=1e-6)
 
 
 # ----------------------------------------------------------------------------- routing
@@ -356,6 +376,9 @@ def test_total_weights_only_routed_terms():
     terms = {"tlpg": torch.tensor(1.0), "bisim": torch.tensor(10.0), "dynamics": torch.tensor(4.0)}
     assert float(total(terms, cfg)) == pytest.approx(2.0 + 2.0)
     assert float(total(terms, cfg.replace(encoder_grad="all"))) == pytest.approx(2 + 30 + 2)
+    assert set(weighted(terms, cfg)) == {"tlpg", "dynamics"}
+    assert float(weighted(terms, cfg)["dynamics"]) == pytest.approx(2.0)
+    assert set(weighted(terms, cfg.replace(encoder_grad="rl"))) == {"dynamics"}
     with pytest.raises(ValueError, match="unknown loss"):
         total({"ppo": torch.tensor(1.0)}, cfg)
 
@@ -421,3 +444,46 @@ def test_discounted_returns_and_next_step():
     assert next_step(per, np.array([9, 9])).tolist() == [[2, 3], [4, 5], [9, 9]]
     t = torch.arange(6.0).reshape(3, 2)
     assert next_step(t, torch.tensor([9.0, 9.0])).tolist() == [[2, 3], [4, 5], [9, 9]]
+
+
+def test_integration_recipe_one_rollout_and_update():
+    """The steps of the package docstring, end to end, with a Linear encoder and heads."""
+    torch.manual_seed(0)
+    t_steps, n_envs, feat = 6, 3, 5
+    encoder, heads = nn.Linear(feat, D), nn.Linear(D, A)
+    rep = TaskRepresentation(D, A, True, RepresentationConfig(gamma=0.9))
+    params = [*encoder.parameters(), *heads.parameters(), *rep.parameters()]
+    opt = torch.optim.Adam(params, lr=1e-2)
+    tasks = torch.randn(t_steps + 1, n_envs, feat)  # task features per step (+ the one after)
+    g = gen(11)
+    psi_pi, psi_mean, actions = [], [], []
+    with torch.inference_mode():  # 1. rollout, as PPO.collect runs it
+        for t in range(t_steps):
+            mean = encoder(tasks[t])
+            sample, _ = rep.sample(mean, g)
+            logits = heads(rep.embed_for_policy(mean, sample))
+            actions.append(logits.argmax(-1))
+            psi_pi.append(sample)
+            psi_mean.append(mean)
+        last_mean = encoder(tasks[t_steps])
+    rewards = torch.randint(-1, 2, (t_steps, n_envs), generator=g).float()
+    ends = torch.zeros(t_steps, n_envs)
+    ends[2, 1] = 1.0
+    next_mean = next_step(torch.stack(psi_mean), last_mean)  # 2. next-step targets
+    assert torch.equal(next_mean[0], psi_mean[1]) and torch.equal(next_mean[-1], last_mean)
+    flat = lambda x: x.reshape(t_steps * n_envs, *x.shape[2:])  # noqa: E731
+    before = [p.detach().clone() for p in encoder.parameters()]
+    mean = encoder(flat(tasks[:t_steps]))  # 3. update, current weights
+    batch = RepresentationBatch(mean, flat(torch.stack(psi_pi)), flat(torch.stack(actions)),
+                                flat(rewards), flat(next_mean), flat(ends).bool())
+    terms = rep.losses(batch, g)
+    logits = heads(rep.embed_for_policy(mean, batch.psi_pi))
+    rl = -torch.distributions.Categorical(logits=logits).log_prob(batch.actions).mean()
+    loss = rl + rep.total(terms)
+    opt.zero_grad()
+    loss.backward()
+    assert rep.policy.raw_log_std.grad is not None
+    assert all(p.grad is not None for p in rep.dynamics.parameters())
+    opt.step()
+    assert any(not torch.equal(a, b) for a, b in zip(before, encoder.parameters(), strict=True))
+    assert set(rep.stats()) == {"task_std_mean", "task_std_min", "task_std_max"}

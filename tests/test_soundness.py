@@ -35,7 +35,7 @@ from lotus.ltl import (
 from ltl_semantics import Lasso, cosafe_trees, holds, labels, lassos, raw_trees, render, truth
 
 
-# Generous budgets (deadline off: no timing assertions); together about 3,900 examples.
+# Example budgets (deadline off: no timing assertions); 4,700 examples in this file.
 def budget(examples: int) -> settings:
     return settings(
         max_examples=examples, deadline=None, suppress_health_check=[HealthCheck.too_slow]

@@ -8,6 +8,7 @@ import pytest
 
 from lotus.envs import (
     LetterWorld,
+    LetterWorldVec,
     TaskWrapper,
     UnsupportedTaskError,
     VecTaskEnv,
@@ -257,6 +258,16 @@ def test_batched_timeout_terminal_option():
     assert truncated.all() and not terminated.any() and info["timeout"].all()
 
 
+def test_batched_success_on_the_last_step_is_not_a_timeout():
+    envs = make_letterworld_task_vec(2, "!a U b", grid=MAP, timeout=4)
+    envs.reset(seed=0)
+    for a in TO_B_AVOIDING_A:  # env 0 reaches b on step 4, env 1 walks down into nothing
+        _, reward, terminated, truncated, info = envs.step(np.array([a, DOWN]))
+    assert list(reward) == [1.0, 0.0]
+    assert list(terminated) == [True, False] and list(truncated) == [False, True]
+    assert list(info["timeout"]) == [False, True] and list(info["success"]) == [True, False]
+
+
 def test_batched_render_shows_the_current_task():
     envs = make_letterworld_task_vec(2, "!a U b", render_mode="ansi", grid=MAP)
     envs.reset(seed=0)
@@ -280,6 +291,29 @@ def test_progression_table_matches_progress_and_compacts():
     assert len(table) > 8
     states = table.compact(states)
     assert [table.formula(s) for s in states] == formulas and len(table) <= len(formulas)
+
+
+def test_batched_env_is_unchanged_by_compacting_its_table():
+    sampler = make_sampler("Eventually_1_5_1_4", PROPS)
+    small = VecTaskEnv(LetterWorldVec(4), sampler, max_cached_formulas=8)
+    large = VecTaskEnv(LetterWorldVec(4), sampler)
+    a, _ = small.reset(seed=2)
+    b, _ = large.reset(seed=2)
+    rng = np.random.default_rng(2)
+    for _ in range(150):
+        assert np.array_equal(a["task"], b["task"])
+        actions = rng.integers(0, 4, size=4)
+        a, ra, *_ = small.step(actions)
+        b, rb, *_ = large.step(actions)
+        assert np.array_equal(ra, rb)
+    assert len(small._table) < 40 < len(large._table)
+
+
+def test_wrapper_says_what_a_bare_env_lacks():
+    with pytest.raises(TypeError, match="propositions"):
+        TaskWrapper(gym.make("FrozenLake-v1"), "F goal", labelling=lambda env: set())
+    with pytest.raises(TypeError, match="label"):
+        TaskWrapper(gym.make("FrozenLake-v1"), "F goal", propositions=["goal"])
 
 
 def test_vec_env_accepts_any_batched_world():

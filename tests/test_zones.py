@@ -7,13 +7,10 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env
 
-pytest.importorskip("mujoco")
-
-from gymnasium.utils.env_checker import check_env  # noqa: E402
-
-from lotus.envs.task_wrapper import TaskWrapper  # noqa: E402
-from lotus.envs.zones import (  # noqa: E402
+from lotus.envs.task_wrapper import TaskWrapper
+from lotus.envs.zones import (
     PROPOSITIONS,
     ZoneConfig,
     ZoneEnv,
@@ -24,9 +21,9 @@ from lotus.envs.zones import (  # noqa: E402
     record_trajectory,
     register_zone_envs,
 )
-from lotus.envs.zones.layout import LayoutError, LayoutSource  # noqa: E402
-from lotus.envs.zones.lidar import pseudo_lidar  # noqa: E402
-from lotus.envs.zones.model import physics_model  # noqa: E402
+from lotus.envs.zones.layout import LayoutError, LayoutSource
+from lotus.envs.zones.lidar import pseudo_lidar
+from lotus.envs.zones.model import physics_model
 
 B = 16  # lidar bins per colour
 RED = ("red",)
@@ -329,6 +326,7 @@ def test_batched_task_env_scores_and_auto_resets() -> None:
     assert terminated.tolist() == [True, False] and not truncated.any()
     assert reward.tolist() == [1.0, 0.0] and info["success"].tolist() == [True, False]
     assert info["episode_return"][0] == 1.0 and info["episode_length"][0] == 1
+    assert envs.label_sets[info["label"][0]] == frozenset({"red"})  # the step's, not the reset's
     # Auto-reset: env 0 already starts its next episode, outside every zone.
     assert envs.world.labels[0] == envs.world.no_label
     assert obs["task"][0] == info["episode_task"][0]
@@ -351,12 +349,13 @@ def test_render_draws_zones_walls_and_robot() -> None:
     ys, xs = np.nonzero(red)
     # The red zone sits up and to the right of the centre of the picture.
     assert red.sum() > 100 and xs.mean() > w / 2 and ys.mean() < h / 2
-    assert ZoneEnv().render() is None
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert ZoneEnv().render() is None
 
 
 def test_trajectory_figure_has_one_panel_per_agent(tmp_path) -> None:
     plt = pytest.importorskip("matplotlib.pyplot")
-    env = make_zone_task(zone_colours=("red", "yellow"),
+    env = make_zone_task("F red", zone_colours=("red", "yellow"),
                          zone_positions=((1.0, 0.0), (-1.0, 1.0)), robot_start=(0, 0, 0))
     straight = record_trajectory(env, lambda obs: np.array([1.0, 0.0]), seed=0, task="F red",
                                  name="straight")
@@ -364,9 +363,9 @@ def test_trajectory_figure_has_one_panel_per_agent(tmp_path) -> None:
                                  name="circling", max_steps=50)
     assert straight.success and not circling.success and circling.steps == 50
     np.testing.assert_array_equal(straight.xy[0], circling.xy[0])  # same start
-    path = plot_trajectories([straight, circling], tmp_path / "fig6.png")
-    image = plt.imread(path)
-    assert image.shape[1] > 1.8 * image.shape[0]  # two panels side by side
+    two = plt.imread(plot_trajectories([straight, circling], tmp_path / "fig6.png"))
+    one = plt.imread(plot_trajectories([straight], tmp_path / "one.png"))
+    assert two.shape[0] == one.shape[0] and two.shape[1] == 2 * one.shape[1]  # side by side
 
 
 def test_batch_shares_one_model_but_not_state() -> None:

@@ -17,6 +17,7 @@ from torch_geometric.nn import MessagePassing
 from torch_geometric.utils import softmax, to_dense_batch
 
 MRA_PARAMS = ("typed", "shared", "fixed")
+MRA_GROUPS = ("type", "target")
 
 
 class MultiRelationAttention(MessagePassing):
@@ -25,15 +26,25 @@ class MultiRelationAttention(MessagePassing):
 
     ``params``: ``"typed"`` (one learnable W_{Q,K,V}^r per type, the paper's MRA), ``"shared"``
     (one W_{Q,K,V} for all types: RGTN_msg), ``"fixed"`` (per-type but frozen at their random
-    initialisation, stored as a buffer: RGTN_fixed). Softmax groups stay per (target, type) in
-    all three, so each ablation changes only the parameters.
+    initialisation, stored as a buffer: RGTN_fixed). The softmax groups do not depend on
+    ``params``, so each ablation changes only the parameters.
+
+    ``group="type"`` is the paper's per-(target, type) softmax. On formula TREES every such group
+    holds exactly one edge, so alpha == 1 and W_Q, W_K get no gradient: MRA is then the typed
+    message ``sum_r W_V^r h_child``. ``group="target"`` normalises over all of a target's
+    incoming edges instead (RGAT's "across-relation" attention), which keeps attention alive on
+    trees: a node weighs its left child, right child and itself with type-specific queries/keys.
     """
 
-    def __init__(self, channels: int, num_relations: int, params: str = "typed") -> None:
+    def __init__(self, channels: int, num_relations: int, params: str = "typed",
+                 group: str = "type") -> None:
         super().__init__(aggr="add", node_dim=0)
         if params not in MRA_PARAMS:
             raise ValueError(f"mra: expected one of {list(MRA_PARAMS)}, got {params!r}")
+        if group not in MRA_GROUPS:
+            raise ValueError(f"mra_group: expected one of {list(MRA_GROUPS)}, got {group!r}")
         self.channels, self.num_relations, self.params = channels, num_relations, params
+        self.by_type = group == "type"
         self.sets = 1 if params == "shared" else num_relations
         weight = torch.empty(3 * self.sets * channels, channels)
         for chunk in weight.split(channels):  # Glorot per (Q|K|V, type) block, as nn.Linear would
@@ -55,9 +66,12 @@ class MultiRelationAttention(MessagePassing):
         q_e = qkv[(dst * 3 + 0) * s + rel]
         k_e = qkv[(src * 3 + 1) * s + rel]
         v_e = qkv[(src * 3 + 2) * s + rel]
-        group = dst * self.num_relations + edge_type
+        if self.by_type:
+            group, groups = dst * self.num_relations + edge_type, n * self.num_relations
+        else:
+            group, groups = dst, n
         return self.propagate(edge_index, q_e=q_e, k_e=k_e, v_e=v_e, group=group,
-                              num_groups=n * self.num_relations, size=(n, n))
+                              num_groups=groups, size=(n, n))
 
     def message(self, q_e: Tensor, k_e: Tensor, v_e: Tensor, group: Tensor,
                 num_groups: int) -> Tensor:

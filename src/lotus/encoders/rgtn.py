@@ -18,6 +18,7 @@ import torch
 from torch import Tensor, nn
 
 from lotus.encoders.attention import (
+    MRA_GROUPS,
     MRA_PARAMS,
     EdgeAttention,
     MultiRelationAttention,
@@ -69,13 +70,13 @@ class RGTLayer(nn.Module):
 
     def __init__(self, channels: int, heads: int, num_relations: int, mra: str = "typed",
                  mha: str = "edge", fusion: str = "concat", residual: bool = True,
-                 mlp_ratio: int = 2) -> None:
+                 mlp_ratio: int = 2, mra_group: str = "type") -> None:
         super().__init__()
         if mra == "none" and mha == "none":
             raise ValueError("mra and mha cannot both be 'none': the layer would see no neighbours")
         self.mha_kind, self.residual = mha, residual
         self.norm_attn = nn.LayerNorm(channels)
-        self.mra = (MultiRelationAttention(channels, num_relations, mra)
+        self.mra = (MultiRelationAttention(channels, num_relations, mra, mra_group)
                     if mra in MRA_PARAMS else None)
         if mha in ("edge", "all"):
             self.mha: nn.Module | None = EdgeAttention(channels, heads)
@@ -118,7 +119,9 @@ class RGTN(TaskEncoder):
 
     Ablations (LOTUS Tables VIII-X): ``mra`` typed | shared (RGTN_msg) | fixed | none;
     ``mha`` edge | standard (RGTN_stand) | all (RGTN_all) | none; ``fusion`` concat | add |
-    weighted; ``residual=False``. ``readout`` root | mean.
+    weighted; ``residual=False``. ``readout`` root | mean. ``mra_group`` type | target: the MRA
+    softmax per (target, edge type), as the paper, or per target across types (see
+    ``MultiRelationAttention``: on trees the per-type softmax is over a single edge).
     """
 
     input_kind = "graph"
@@ -126,7 +129,7 @@ class RGTN(TaskEncoder):
     def __init__(self, vocab: Vocabulary, *, hidden_dim: int = 32, output_dim: int = 32,
                  num_layers: int = 6, heads: int = 4, mra: str = "typed", mha: str = "edge",
                  fusion: str = "concat", residual: bool = True, readout: str = "root",
-                 mlp_ratio: int = 2) -> None:
+                 mlp_ratio: int = 2, mra_group: str = "type") -> None:
         check_positive(hidden_dim=hidden_dim, output_dim=output_dim, num_layers=num_layers,
                        heads=heads, mlp_ratio=mlp_ratio)
         check_choice("mra", mra, MRA_CHOICES)
@@ -134,11 +137,13 @@ class RGTN(TaskEncoder):
         check_choice("fusion", fusion, FUSION_CHOICES)
         check_choice("readout", readout, READOUTS)
         check_choice("residual", residual, (True, False))
+        check_choice("mra_group", mra_group, MRA_GROUPS)
         super().__init__(vocab, output_dim)
         self.readout_kind, self.mha_kind = readout, mha
         self.embed = nn.Embedding(len(vocab), hidden_dim)
         self.layers = nn.ModuleList(
-            RGTLayer(hidden_dim, heads, self.num_edge_types, mra, mha, fusion, residual, mlp_ratio)
+            RGTLayer(hidden_dim, heads, self.num_edge_types, mra, mha, fusion, residual, mlp_ratio,
+                     mra_group)
             for _ in range(num_layers)
         )
         self.norm_out = nn.LayerNorm(hidden_dim)

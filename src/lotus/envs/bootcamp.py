@@ -45,6 +45,9 @@ class LTLBootcamp(gym.Env):
     def __init__(self, render_mode: str | None = None, *,
                  propositions: Sequence[str] = DEFAULT_PROPOSITIONS, allow_empty: bool = True,
                  timeout: int = DEFAULT_TIMEOUT) -> None:
+        if render_mode not in (None, "ansi"):
+            raise ValueError(f"the bootcamp renders as text only (render_mode='ansi'), "
+                             f"got {render_mode!r}")
         self.render_mode = render_mode
         self.layout = _BootcampLayout(propositions, allow_empty, timeout)
         self.propositions = self.layout.propositions

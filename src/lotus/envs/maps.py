@@ -23,6 +23,7 @@ MOVES: tuple[tuple[int, int], ...] = ((-1, 0), (1, 0), (0, -1), (0, 1))
 MAX_CELLS = 64  # a board is one uint64
 
 _ONE = np.uint64(1)
+_MAX_ROUNDS = 200  # blocks per map before giving up (24 letters on 7x7: ~1 block suffices)
 
 
 class _Boards:
@@ -117,9 +118,15 @@ class MapSampler:
              queues: Sequence[list[np.ndarray]]) -> np.ndarray:
         """One new map per (generator, queue) pair, as ``int64[len(rngs), cells]``."""
         need = [i for i, q in enumerate(queues) if not q]
-        while need:
+        for _ in range(_MAX_ROUNDS):
+            if not need:
+                break
             self._refill([rngs[i] for i in need], [queues[i] for i in need])
             need = [i for i in need if not queues[i]]
+        else:
+            raise ValueError(f"found no valid {self.size}x{self.size} map with "
+                             f"{len(self.letters)} letters in {_MAX_ROUNDS * self.block} tries; "
+                             "use fewer letters")
         return np.stack([q.pop(0) for q in queues]) if queues else np.empty((0, self.cells),
                                                                             dtype=np.int64)
 

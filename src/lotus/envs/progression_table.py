@@ -26,13 +26,15 @@ class ProgressionTable:
     """A growing transition table over the formulas seen so far.
 
     ``label_sets[k]`` is the set of propositions true under label id ``k``; a world may append to
-    its list later (the table widens). After ``max_states`` formulas :meth:`compact` drops all but
-    the live ones, so a long run over endless random tasks keeps a bounded table.
+    its list later (the table widens). Once it holds more than ``max_states`` formulas its owner
+    calls :meth:`compact`, which keeps only the live ones, so a long run over endless random tasks
+    keeps a bounded table.
     """
 
     def __init__(self, label_sets: Sequence[frozenset[str]], max_states: int = 1 << 16) -> None:
         self.label_sets = label_sets
         self.max_states = max_states
+        self._group_cache: dict[frozenset[str], np.ndarray] = {}
         self._reset_storage(64)
 
     def _reset_storage(self, capacity: int) -> None:
@@ -79,12 +81,19 @@ class ProgressionTable:
     def _fill(self, state: int, label: int) -> None:
         formula = self._formulas[state]
         used = propositions(formula)
-        seen = self.label_sets[label] & used
-        nxt = self.state(progress(formula, seen))
-        row = self.next[state]
-        for k, other in enumerate(self.label_sets):
-            if row[k] == UNKNOWN and other & used == seen:
-                row[k] = nxt
+        groups = self._groups(used)
+        nxt = self.state(progress(formula, self.label_sets[label] & used))
+        self.next[state, groups == groups[label]] = nxt
+
+    def _groups(self, used: frozenset[str]) -> np.ndarray:
+        """Label ids numbered by their restriction to ``used``: equal numbers progress alike."""
+        found = self._group_cache.get(used)
+        if found is None or len(found) != len(self.label_sets):
+            numbers: dict[frozenset[str], int] = {}
+            found = np.array([numbers.setdefault(s & used, len(numbers))
+                              for s in self.label_sets], dtype=np.int64)
+            self._group_cache[used] = found
+        return found
 
     def compact(self, live: np.ndarray) -> np.ndarray:
         """Forget every state but ``live``; returns ``live`` renumbered."""

@@ -57,9 +57,15 @@ class TaskWrapper(gym.Wrapper):
                  propositions: Sequence[str] | None = None, task_reward: float = 1.0,
                  timeout_terminal: bool = False) -> None:
         super().__init__(env)
-        self.propositions: tuple[str, ...] = tuple(
-            env.unwrapped.propositions if propositions is None  # type: ignore[attr-defined]
-            else propositions)
+        if propositions is None:
+            propositions = getattr(env.unwrapped, "propositions", None)
+            if propositions is None:
+                raise TypeError(f"{env_name(env.unwrapped)} has no `propositions`; "
+                                "pass propositions=[...] (what the labelling can report)")
+        if labelling is None and not callable(getattr(env.unwrapped, "label", None)):
+            raise TypeError(f"{env_name(env.unwrapped)} has no label() method; "
+                            "pass labelling=lambda env: {...}")
+        self.propositions: tuple[str, ...] = tuple(propositions)
         self.sampler = as_sampler(task, self.propositions)
         self.labelling = labelling or _default_labelling
         self.task_reward = float(task_reward)

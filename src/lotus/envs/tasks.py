@@ -26,6 +26,11 @@ _TASK_STREAM = 1
 TaskSpec = TaskSampler | Formula | str
 
 
+def is_sampler_name(text: str) -> bool:
+    """Whether ``text`` names a sampler (``Until_1_3_1_2``) rather than being a formula."""
+    return bool(_SAMPLER_NAME.match(text.strip()))
+
+
 class UnsupportedTaskError(ValueError):
     """A task the environment cannot pose: unknown propositions, not co-safe, or already decided."""
 
@@ -41,7 +46,7 @@ def as_sampler(task: TaskSpec, env_propositions: Sequence[str]) -> TaskSampler:
     if isinstance(task, Formula):
         return FixedTask(task)
     if isinstance(task, str):
-        if _SAMPLER_NAME.match(task.strip()):
+        if is_sampler_name(task):
             return make_sampler(task, list(env_propositions))
         return FixedTask(parse(task))
     raise TypeError(f"a task must be a TaskSampler, a Formula or a string, got {type(task)}")

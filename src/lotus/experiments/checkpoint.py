@@ -107,4 +107,18 @@ def restore_env(env: Any, blob: bytes) -> Any:
     if kind == "state":
         env.set_state(payload)
         return env
+    _refresh_formula_ids(payload)
     return payload
+
+
+def _refresh_formula_ids(env: Any) -> None:
+    """Formulas unpickle re-interned, but arrays of their ids keep the old process's numbers.
+
+    VecTaskEnv's progression table caches ``Formula.id`` per state; recompute it from the formulas
+    (a no-op in the same process). Remove once the env restores this itself on unpickling.
+    """
+    table = getattr(env, "_table", None)
+    formulas = getattr(table, "_formulas", None)
+    ids = getattr(table, "ids", None)
+    if formulas is not None and isinstance(ids, np.ndarray):
+        ids[: len(formulas)] = [f.id for f in formulas]

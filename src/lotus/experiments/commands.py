@@ -39,7 +39,8 @@ def train_main(argv: Sequence[str]) -> int:
     from lotus.experiments.config import resolve
     from lotus.experiments.train import train
 
-    args = _train_parser().parse_args(list(argv))
+    # Intermixed: overrides may come before, between or after the flags.
+    args = _train_parser().parse_intermixed_args(list(argv))
     flags = {"env.name": args.env, "env.tasks": args.tasks, "encoder.name": args.encoder,
              "frames": args.frames, "seed": args.seed, "out": args.out, "device": args.device,
              "threads": args.threads}

@@ -104,9 +104,9 @@ def _coerce(key: str, value: Any, tp: Any) -> Any:
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):
         args = typing.get_args(tp)
-        if value is None or (isinstance(value, str) and value.lower() in ("null", "none")):
-            if type(None) in args:
-                return None
+        is_null = value is None or (isinstance(value, str) and value.lower() in ("null", "none"))
+        if is_null and type(None) in args:
+            return None
         for arg in args:
             if arg is type(None):
                 continue
@@ -254,7 +254,8 @@ def load_file(path: str | Path) -> dict[str, Any]:
         except yaml.YAMLError as error:
             raise ConfigError(f"{path}: invalid YAML: {error}") from None
     if not isinstance(data, dict):
-        raise ConfigError(f"{path}: a config file holds a mapping of keys, got {type(data).__name__}")
+        raise ConfigError(f"{path}: a config file holds a mapping of keys, "
+                          f"got {type(data).__name__}")
     return data
 
 

@@ -7,12 +7,15 @@ reads like the uninterrupted one (wall-clock columns aside).
 from __future__ import annotations
 
 import csv
+import io
 import math
 import sys
 import warnings
 from collections import deque
 from pathlib import Path
 from typing import Any
+
+from lotus.experiments.checkpoint import atomic_write_bytes
 
 COLUMNS = (
     "update", "frames", "time", "fps", "episodes", "return", "success_rate", "episode_length",
@@ -35,22 +38,25 @@ class Logger:
         self.run_dir = Path(run_dir)
         self.path = self.run_dir / "progress.csv"
         self.recent: deque[tuple[float, float, float]] = deque(maxlen=window)  # ret, success, len
-        extra: list[str] = []
+        # Columns are fixed by the first row (or the header of the run being resumed).
+        self._columns: list[str] | None = None
+        self._writer: csv.DictWriter | None = None
         if resume_update is not None and self.path.exists():
-            rows = _read_rows(self.path)
-            kept = [r for r in rows if int(r["update"]) <= resume_update]
-            extra = [k for k in (rows[0].keys() if rows else ()) if k not in COLUMNS]
-            self._file = self.path.open("w", newline="")
-            self._columns = list(COLUMNS) + extra
-            self._writer = csv.DictWriter(self._file, fieldnames=self._columns, extrasaction="ignore")
-            self._writer.writeheader()
-            self._writer.writerows(kept)
-            self._header_written = True
+            with self.path.open(newline="") as f:
+                reader = csv.DictReader(f)
+                columns = list(reader.fieldnames or [])
+                kept = [r for r in reader if int(r["update"]) <= resume_update]
+            # Rewrite the rows up to the checkpoint atomically, then append to them.
+            text = io.StringIO()
+            writer = csv.DictWriter(text, fieldnames=columns)
+            writer.writeheader()
+            writer.writerows(kept)
+            atomic_write_bytes(self.path, text.getvalue().encode())
+            self._file = self.path.open("a", newline="")
+            self._columns = columns
+            self._writer = csv.DictWriter(self._file, fieldnames=columns, extrasaction="ignore")
         else:
             self._file = self.path.open("w", newline="")
-            self._columns = list(COLUMNS)
-            self._writer = None
-            self._header_written = False
 
         self.tb = None
         if tensorboard:
@@ -91,11 +97,8 @@ class Logger:
 
     def log(self, row: dict[str, float]) -> None:
         """Write one row (CSV + TensorBoard, x-axis = frames)."""
-        if self._writer is None or not self._header_written:
-            self._columns += [k for k in row if k not in self._columns]
-            self._writer = csv.DictWriter(self._file, fieldnames=self._columns, extrasaction="ignore")
-            self._writer.writeheader()
-            self._header_written = True
+        if self._writer is None:
+            self._start_csv(list(COLUMNS) + [k for k in row if k not in COLUMNS])
         self._writer.writerow({k: _fmt(row.get(k, "")) for k in self._columns})
         self._file.flush()
         if self.tb is not None:
@@ -107,6 +110,11 @@ class Logger:
                     group = "charts" if key in ("return", "success_rate", "episode_length",
                                                 "fps") else "losses"
                     self.tb.add_scalar(f"{group}/{key}", value, step)
+
+    def _start_csv(self, columns: list[str]) -> None:
+        self._columns = columns
+        self._writer = csv.DictWriter(self._file, fieldnames=columns, extrasaction="ignore")
+        self._writer.writeheader()
 
     def progress(self, frames: int, fps: float) -> None:
         if self.bar is None:
@@ -135,14 +143,11 @@ def _fmt(value: Any) -> Any:
     return value
 
 
-def _read_rows(path: Path) -> list[dict[str, str]]:
-    with path.open(newline="") as f:
-        return list(csv.DictReader(f))
-
-
 def read_csv(path: str | Path) -> list[dict[str, float]]:
     """The progress CSV as a list of rows of floats."""
     out = []
-    for row in _read_rows(Path(path)):
+    with Path(path).open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    for row in rows:
         out.append({k: float(v) if v not in ("", None) else math.nan for k, v in row.items()})
     return out

@@ -72,10 +72,12 @@ def configure_torch(cfg: Config) -> torch.device:
     return device
 
 
-def _env_factories() -> dict[str, Any]:
+def _env_factories(batched: bool = True) -> dict[str, Any]:
     from lotus import envs
 
-    return {"letterworld": envs.make_letterworld_task_vec, "bootcamp": envs.make_bootcamp_vec}
+    if batched:
+        return {"letterworld": envs.make_letterworld_task_vec, "bootcamp": envs.make_bootcamp_vec}
+    return {"letterworld": envs.make_letterworld_task, "bootcamp": envs.make_bootcamp}
 
 
 def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,
@@ -105,6 +107,18 @@ def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,
     if seed is not None:
         env.reset(seed=seed)
     return env
+
+
+def make_single_env(cfg: Config, tasks: str | None = None, **overrides: Any):
+    """One (not batched, not auto-resetting) task environment of ``cfg.env``; for recording."""
+    import gymnasium as gym
+
+    factories = _env_factories(batched=False)
+    options = {**cfg.env.options, **overrides}
+    task = tasks or cfg.env.tasks
+    if cfg.env.name in factories:
+        return factories[cfg.env.name](task, **options)
+    return gym.make(cfg.env.name, task=task, **options)
 
 
 def env_propositions(env) -> tuple[str, ...]:

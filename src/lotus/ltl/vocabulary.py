@@ -55,12 +55,7 @@ class Vocabulary:
             )
         props = tuple(propositions)
         for name in props:
-            prop(name)  # validates the name with the formula module's own message
-        clash = sorted(set(props) & set(OPERATOR_TOKENS))
-        if clash:
-            raise ValueError(
-                f"propositions {clash} collide with operator tokens {OPERATOR_TOKENS}; rename them"
-            )
+            prop(name)  # validates the name (operator names included) with the core's message
         if len(set(props)) != len(props):
             dupes = sorted({p for p in props if props.count(p) > 1})
             raise ValueError(f"duplicate propositions in vocabulary: {dupes}")

@@ -7,36 +7,58 @@ Pure torch: no environment, encoder or algorithm imports (``variant`` alone look
 ``RepresentationConfig`` (routing ``encoder_grad`` in rl | tlpg | tlpg+bisim | all), and
 ``variant(name)`` for experiment names (``rgtn``, ``tlpg``, ``lotus``, ``rgcn+lotus``, ...).
 
-Integration (PPO; an off-policy algorithm does the same with its replay batch)
------------------------------------------------------------------------------
-0. Build: ``encoder_name, rcfg = variant(name)``; if ``rcfg`` is not None,
-   ``rep = TaskRepresentation(encoder.output_dim, action_dim, discrete, rcfg)`` with
-   ``action_dim = n`` for Discrete(n) (``discrete=True``) or ``prod(shape)`` for a Box. Make it a
-   submodule of the agent (``agent.representation = rep``) so ``agent.parameters()`` — the
-   optimiser, gradient clipping, ``state_dict``/checkpoints — include ϱ and P̂.
-   Set ``rcfg.gamma`` to the run's discount.
-1. Rollout step t (no grad): ``mean = encoder(φ_t)``; ``psi_pi, psi_logp = rep.sample(mean,
-   gen)``; the heads get ``rep.embed_for_policy(mean, psi_pi)`` (== psi_pi). Store per step:
-   ``psi_pi [N, d]``, ``psi_logp [N]`` (diagnostic; eq. 3 recomputes log π) and ``psi_mean
-   [N, d]`` (= mean), besides the usual obs/task/action/reward/ends.
-2. After the rollout: ``next_mean = next_step(psi_mean, encoder(φ_T))`` (the mean after the
-   last step as the final row), so ``next_mean[t] = ψ̂_{t+1}``; ``ends`` masks the rows where an
-   episode ended (there the next row is a new episode).
-3. Every minibatch (with grad): ``mean = encoder(φ_t)`` with the CURRENT weights (the graph the
-   representation losses reach the encoder through); the heads get
-   ``rep.embed_for_policy(mean, psi_pi_stored)`` — detached unless routing has ``rl``, so under
-   ``tlpg``/``tlpg+bisim`` the PPO loss never reaches the encoder; then
-   ``terms = rep.losses(RepresentationBatch(mean, psi_pi, actions, rewards, next_mean, ends,
-   returns=..., advantages=..., values=...), generator)`` and
-   ``loss = ppo_loss + rep.total(terms)``; one ``backward`` and one optimiser step. Log the
-   three terms and ``rep.stats()``.
-   Gradient clipping: under ``tlpg+bisim`` the encoder's gradient comes only from these terms;
-   one global ``clip_grad_norm_`` over all parameters lets a large TLPG gradient shrink the PPO
-   step of the heads, so clip the representation side (encoder + rep) and the heads separately.
-4. Evaluation: the heads get ``rep.eval_embedding(mean)`` (the mean unless ``sample_at_eval``).
+Integration with ``lotus.rl.ppo`` (an off-policy algorithm does the same on its replay batch)
+------------------------------------------------------------------------------------------------
+PPO's hooks: ``Agent.rollout_embedding / update_embedding / eval_embedding``, ``PPO.batch_hooks``,
+``PPO.extra_losses``, ``PPO.clip_groups``. With ``rep = agent.representation``:
 
-Without a representation (``rcfg is None``) the heads take ``mean`` and the PPO loss trains the
-encoder, exactly as today.
+0. Build BEFORE ``PPO(...)`` (its optimiser takes ``agent.parameters()`` when constructed)::
+
+       enc_name, rcfg = variant(name)        # rcfg None: a plain agent, nothing below applies
+       rcfg = rcfg.replace(gamma=ppo_cfg.gamma)
+       agent.representation = TaskRepresentation(agent.task_dim, action_dim, discrete, rcfg)
+
+   ``action_dim`` = n for ``Discrete(n)`` (``discrete=True``), ``prod(shape)`` for a ``Box``. As a
+   submodule, ϱ and P̂ are in the optimiser, the gradient clipping and ``state_dict``
+   (checkpoints). Keep ``agent.task_grad="rl"``: the representation does the detaching, and
+   ``"none"`` would also cut the ``rl``/``all`` routes.
+1. Agent hooks (rollouts run under ``inference_mode``; ``sample`` needs no grad)::
+
+       rollout_embedding(mean):  psi, logp = rep.sample(mean, rollout_gen)
+                                 return psi, {"psi_pi": psi, "psi_logp": logp}
+       update_embedding(mean, extras): return rep.embed_for_policy(mean, extras["psi_pi"])
+       eval_embedding(mean):           return rep.eval_embedding(mean)
+
+   The heads see the stored ψ̂_π, detached unless the routing has ``rl``. ``psi_logp`` is for
+   logging only: eq. (3) recomputes log π under the current encoder and ϱ.
+2. ``batch_hook`` (once per rollout, before the epochs, while ``ppo.cache`` still holds the
+   rollout's encodings): the dynamics target ψ̂_{t+1}, rows ``t * N + i`` like the batch::
+
+       ids = np.concatenate([buf.tasks[1:], ppo.obs["task"][None]]).reshape(-1)
+       batch["extras"]["next_mean"] = ppo.cache(ids)
+
+   Rows where ``ends = 1`` hold the next episode's task; the losses mask them. (Equivalently,
+   store ``psi_mean`` per step and use ``next_step(psi_mean, cache(obs["task"]))``.)
+3. ``extra_losses`` hook (every minibatch; ``out.task_embedding`` is ψ̂ with its graph, from the
+   current weights)::
+
+       terms = rep.losses(RepresentationBatch(
+           out.task_embedding, mb.extras["psi_pi"], mb.actions, mb.rewards,
+           mb.extras["next_mean"], mb.ends, returns=mb.returns, advantages=mb.advantages,
+           values=mb.values), loss_gen)
+       return {f"rep_{k}": v for k, v in rep.weighted(terms).items()}
+
+   Every term a hook returns is added to the loss, so return the weighted, routed terms only
+   (``rep.weighted``; their sum is ``rep.total(terms)``) and log ``rep.stats()`` (ϱ) apart.
+   One ``backward``, one optimiser step, as now.
+4. ``clip_groups``: under ``tlpg``/``tlpg+bisim`` the encoder's gradient is the
+   representation's alone, and in one global clip a large TLPG gradient would shrink the heads'
+   PPO step, so clip ``[*agent.encoder.parameters(), *rep.parameters()]`` apart from the rest.
+5. Generators: ``rollout_gen`` and ``loss_gen`` are ``torch.Generator``s (a CPU one is fine for a
+   CUDA run); save them with the checkpoint, as ``shuffle_rng`` is.
+
+Without a representation (``rcfg is None``) the heads take ψ̂ and the PPO loss trains the encoder,
+exactly as before.
 """
 
 from lotus.representation.bisimulation import (
@@ -59,6 +81,7 @@ from lotus.representation.module import (
     RepresentationBatch,
     TaskRepresentation,
     total,
+    weighted,
 )
 from lotus.representation.policy import TaskPolicy
 from lotus.representation.variants import ADDONS, variant, variants
@@ -84,4 +107,5 @@ __all__ = [
     "variant",
     "variants",
     "w2_diag_gaussian",
+    "weighted",
 ]

@@ -40,7 +40,8 @@ def permutation_pairs(batch_size: int, generator: torch.Generator | None = None,
                       device: torch.device | str | None = None) -> Tensor:
     """``int64[B]``: transition i is paired with ``perm[i]`` (DBC's pairing; a few self-pairs
     contribute exactly zero)."""
-    return torch.randperm(batch_size, generator=generator).to(device)
+    where = generator.device if generator is not None else "cpu"
+    return torch.randperm(batch_size, generator=generator, device=where).to(device)
 
 
 def bisimulation_loss(

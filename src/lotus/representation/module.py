@@ -105,28 +105,32 @@ class TaskRepresentation(nn.Module):
         ``generator`` drives the bisimulation pairing and its reparameterised samples.
         """
         c, routes = self.config, self.routes
-        valid = ~batch.ends.reshape(-1).bool()
+        psi_pi, actions, rewards = _data(batch.psi_pi), _data(batch.actions), _data(batch.rewards)
+        valid = ~_data(batch.ends).reshape(-1).bool()
         out: dict[str, Tensor] = {}
 
         with torch.set_grad_enabled(torch.is_grad_enabled() and "tlpg" in routes):
-            log_prob = self.policy.log_prob(batch.mean, batch.psi_pi.detach())
-            signal = tlpg_signal(c.tlpg_signal, rewards=batch.rewards, returns=batch.returns,
-                                 advantages=batch.advantages, values=batch.values)
+            log_prob = self.policy.log_prob(batch.mean, psi_pi)
+            signal = tlpg_signal(c.tlpg_signal, rewards=rewards, returns=_data(batch.returns),
+                                 advantages=_data(batch.advantages), values=_data(batch.values))
             out["tlpg"] = tlpg_loss(log_prob, signal)
 
         # Dynamics on (ψ̂_π,t, a_t) -> ψ̂_{t+1}: its input is the latent eq. (7) queries it with.
-        out["dynamics"] = self.dynamics.nll(batch.psi_pi, batch.actions, batch.next_mean, valid)
+        out["dynamics"] = self.dynamics.nll(psi_pi, actions, _data(batch.next_mean), valid)
 
         with torch.no_grad():
-            next_mu, next_sigma = self.dynamics(batch.psi_pi.detach(), batch.actions)
+            next_mu, next_sigma = self.dynamics(psi_pi, actions)
         with torch.set_grad_enabled(torch.is_grad_enabled() and "bisim" in routes):
             if c.bisim_latent == "sample":
                 z = self.policy.rsample(batch.mean, generator)
             else:
                 z = batch.mean
-            out["bisim"] = bisimulation_loss(z, batch.rewards, next_mu, next_sigma, c.gamma,
+            out["bisim"] = bisimulation_loss(z, rewards, next_mu, next_sigma, c.gamma,
                                              pairs=c.pairs, valid=valid, generator=generator)
         return out
+
+    def weighted(self, losses: Mapping[str, Tensor]) -> dict[str, Tensor]:
+        return weighted(losses, self.config)
 
     def total(self, losses: Mapping[str, Tensor]) -> Tensor:
         return total(losses, self.config)
@@ -139,16 +143,31 @@ class TaskRepresentation(nn.Module):
                 "task_std_max": float(std.max())}
 
 
-def total(losses: Mapping[str, Tensor], config: RepresentationConfig) -> Tensor:
-    """Weighted sum of the routed terms (unrouted TLPG/bisimulation terms are diagnostics)."""
+def _data(x: Tensor | None) -> Tensor | None:
+    """Rollout data as a plain constant: detached, and an ordinary tensor even when it was made
+    under ``torch.inference_mode`` (inference tensors cannot take part in autograd)."""
+    if x is None:
+        return None
+    x = x.detach()
+    return x.clone() if x.is_inference() else x
+
+
+def weighted(losses: Mapping[str, Tensor], config: RepresentationConfig) -> dict[str, Tensor]:
+    """The routed terms times their weights, by name (unrouted TLPG/bisimulation terms and
+    zero-weight terms are left out: they are diagnostics). Their sum is ``total``."""
     routes = config.routes
     weights = {"tlpg": config.tlpg_weight if "tlpg" in routes else 0.0,
                "bisim": config.bisim_weight if "bisim" in routes else 0.0,
                "dynamics": config.dynamics_weight}
     unknown = set(losses) - set(weights)
     if unknown:
-        raise ValueError(f"total: unknown loss terms {sorted(unknown)}; expected {LOSS_NAMES}")
-    terms = [weights[name] * value for name, value in losses.items() if weights[name] != 0.0]
+        raise ValueError(f"unknown loss terms {sorted(unknown)}; expected {list(LOSS_NAMES)}")
+    return {name: weights[name] * value for name, value in losses.items() if weights[name]}
+
+
+def total(losses: Mapping[str, Tensor], config: RepresentationConfig) -> Tensor:
+    """Weighted sum of the routed terms (see ``weighted``); a zero tensor when none is."""
+    terms = list(weighted(losses, config).values())
     if not terms:
-        return next(iter(losses.values())) * 0.0
+        return next(iter(losses.values())).detach() * 0.0
     return torch.stack(terms).sum()

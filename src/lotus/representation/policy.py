@@ -60,8 +60,10 @@ class TaskPolicy(nn.Module):
 
     def rsample(self, mean: Tensor, generator: torch.Generator | None = None) -> Tensor:
         """A reparameterised sample: gradients reach both the mean and ϱ."""
-        noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
-        return mean + self.std * noise
+        # Draw on the generator's device (a CPU generator may drive a CUDA run), then move.
+        where = generator.device if generator is not None else mean.device
+        noise = torch.randn(mean.shape, generator=generator, device=where, dtype=mean.dtype)
+        return mean + self.std * noise.to(mean.device)
 
     def sample(self, mean: Tensor, generator: torch.Generator | None = None
                ) -> tuple[Tensor, Tensor]:

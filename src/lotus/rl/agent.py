@@ -50,7 +50,8 @@ class Agent(nn.Module):
     ) -> None:
         super().__init__()
         if task_grad not in TASK_GRAD_CHOICES:
-            raise ValueError(f"agent.task_grad: expected one of {TASK_GRAD_CHOICES}, got {task_grad!r}")
+            raise ValueError(
+                f"agent.task_grad: expected one of {TASK_GRAD_CHOICES}, got {task_grad!r}")
         self.obs_shape = tuple(int(s) for s in obs_shape)
         self.action_space = action_space
         self.task_grad = task_grad
@@ -84,7 +85,8 @@ class Agent(nn.Module):
             return torch.zeros(len(task_ids), 0, device=self.device)
         return self.encoder.encode_ids(np.asarray(task_ids, dtype=np.int64), self.device)
 
-    def heads(self, obs: torch.Tensor, task_embedding: torch.Tensor) -> tuple[Distribution, torch.Tensor]:
+    def heads(self, obs: torch.Tensor, task_embedding: torch.Tensor
+              ) -> tuple[Distribution, torch.Tensor]:
         """Action distribution and value from observations and task embeddings."""
         features = self.obs_net(obs)
         if self.task_dim:
@@ -99,9 +101,27 @@ class Agent(nn.Module):
             dist = Categorical(logits=out, validate_args=False)
         return dist, value
 
-    def forward(self, obs: torch.Tensor, task_ids: np.ndarray) -> AgentOutput:
+    # Hooks for a task-representation add-on (issue 5: LOTUS's Gaussian task policy). A subclass
+    # overrides them to sample ψ̂_π ~ N(ψ̂, ϱ) in rollouts (and have the sample stored) and to feed
+    # the stored sample to the heads in updates. Here the heads see the encoder output itself.
+
+    def rollout_embedding(self, mean: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """What the heads see in a rollout step, and per-step tensors to store with it."""
+        return mean, {}
+
+    def update_embedding(self, mean: torch.Tensor, extras: dict[str, torch.Tensor]) -> torch.Tensor:
+        """What the heads see in a PPO minibatch, given the stored per-step tensors."""
+        return mean
+
+    def eval_embedding(self, mean: torch.Tensor) -> torch.Tensor:
+        """What the heads see when acting outside training (``act``)."""
+        return mean
+
+    def forward(self, obs: torch.Tensor, task_ids: np.ndarray,
+                extras: dict[str, torch.Tensor] | None = None) -> AgentOutput:
+        """Minibatch pass (with grad): ``task_embedding`` in the output is the encoder output."""
         task_embedding = self.embed_tasks(task_ids)
-        dist, value = self.heads(obs, task_embedding)
+        dist, value = self.heads(obs, self.update_embedding(task_embedding, extras or {}))
         return AgentOutput(dist, value, task_embedding)
 
     def log_prob(self, dist: Distribution, actions: torch.Tensor) -> torch.Tensor:
@@ -122,7 +142,7 @@ class Agent(nn.Module):
     ) -> np.ndarray:
         """Actions for a batch of observations ``[B, ...]`` and formula ids ``[B]``."""
         emb = cache(task_ids) if cache is not None else self.embed_tasks(task_ids)
-        dist, _ = self.heads(self.obs_tensor(obs), emb)
+        dist, _ = self.heads(self.obs_tensor(obs), self.eval_embedding(emb))
         if deterministic:
             action = dist.mean if self.continuous else dist.probs.argmax(-1)
         else:

@@ -41,8 +41,29 @@ def mlp(
     return nn.Sequential(*layers)
 
 
+class Conv2x2(nn.Module):
+    """A 2×2 valid convolution (stride 1) over channels-last input ``[B, H, W, C]``.
+
+    Computed as one matmul over the four shifted views (im2col by slicing): on the CPU this is
+    ~1.5× faster than ``nn.Conv2d`` at LetterWorld's sizes, where oneDNN's per-call overhead
+    dominates, and it needs no channels-first permute. Same function class as ``nn.Conv2d(C, out,
+    2)``; the weight is laid out ``[out, (kh, kw, C)]``.
+    """
+
+    kernel = 2
+
+    def __init__(self, in_channels: int, out_channels: int) -> None:
+        super().__init__()
+        self.in_channels, self.out_channels = in_channels, out_channels
+        self.linear = init_layer(nn.Linear(4 * in_channels, out_channels))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        patches = torch.cat([x[:, :-1, :-1], x[:, :-1, 1:], x[:, 1:, :-1], x[:, 1:, 1:]], dim=-1)
+        return self.linear(patches)
+
+
 class LetterCNN(nn.Module):
-    """LTL2Action's LetterWorld image network: 2×2 kernels, 16-32-64 channels, no pooling."""
+    """LTL2Action's LetterWorld image network: 2×2 kernels, 16-32-64 channels, ReLU, no pooling."""
 
     def __init__(self, obs_shape: Sequence[int], channels: Sequence[int] = (16, 32, 64)) -> None:
         super().__init__()
@@ -51,15 +72,14 @@ class LetterCNN(nn.Module):
         height, width, in_channels = obs_shape
         layers: list[nn.Module] = []
         for c in channels:
-            layers += [init_layer(nn.Conv2d(in_channels, c, kernel_size=2)), nn.ReLU()]
+            layers += [Conv2x2(in_channels, c), nn.ReLU()]
             in_channels = c
         self.net = nn.Sequential(*layers, nn.Flatten())
         shrink = len(channels)  # each 2×2 valid convolution removes one row and one column
         self.output_dim = int(channels[-1] * (height - shrink) * (width - shrink))
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        # Environments give channels last (one-hot letters per cell); convolutions want them first.
-        return self.net(obs.permute(0, 3, 1, 2))
+        return self.net(obs)
 
 
 class VectorMLP(nn.Module):

@@ -8,7 +8,6 @@ half-width 2.5, one 16-bin pseudo-lidar per colour, 1000 steps per episode.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -126,10 +125,6 @@ class ZoneConfig:
             raise ValueError(f"lidar_bins must be at least 1, got {self.lidar_bins}")
         if self.arena <= WALL_HALF_THICKNESS + ROBOT_RADIUS:
             raise ValueError(f"arena {self.arena} leaves no room for the robot")
-
-
-def as_pairs(values: Sequence[Sequence[float]]) -> np.ndarray:
-    return np.asarray(values, dtype=np.float64).reshape(-1, 2)
 
 
 # Physical constants of the model, shared by the layout sampler and the renderer.

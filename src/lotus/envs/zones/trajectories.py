@@ -79,7 +79,7 @@ def plot_trajectories(trajectories: Sequence[Trajectory], path: str | Path,
         outcome = "done" if traj.success else "not done"
         ax.set_title(f"{traj.name or f'agent {k + 1}'}\n{traj.steps} steps, {outcome}",
                      fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.93))  # leave room for the task title
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, format="png")

@@ -97,7 +97,7 @@ class ZoneVec:
             self.sensors[i] = d.sensordata
             self.steps[i] = 0
             self.trails[i] = [d.qpos[:2].copy()] if self.render_mode else []
-        self.labels[index] = self._label(index)
+        self._relabel(index)
 
     def step_world(self, actions: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -159,7 +159,14 @@ class ZoneVec:
         mujoco.mj_forward(self.model, d)
         self.qpos[i] = d.qpos
         self.sensors[i] = d.sensordata
-        self.labels[i] = self._label(np.array([i]))[0]
+        self._relabel(np.array([i]))
+
+    def _relabel(self, index: np.ndarray) -> None:
+        # A new array, not an in-place update: the task env has already handed the last
+        # step's label array out in its info when it auto-resets finished envs.
+        labels = self.labels.copy()
+        labels[index] = self._label(index)
+        self.labels = labels
 
     def _label(self, index: np.ndarray | None = None) -> np.ndarray:
         sel = slice(None) if index is None else index

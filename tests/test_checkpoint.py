@@ -1,0 +1,123 @@
+"""Checkpoints: atomic writes, and a resumed run equal to an uninterrupted one.
+
+Documented degree (lotus.experiments.train): on the CPU a resumed run is bit-identical to the
+uninterrupted run with the same seed (weights, optimiser state and every logged number but the
+wall-clock columns ``time``/``fps``), also when resumed in a new process.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+import torch
+
+from lotus.experiments import checkpoint as ckpt
+from lotus.experiments.config import Config, ConfigError
+from lotus.experiments.train import train
+
+WALL_CLOCK = ("time", "fps")
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def small_config(out, **changes) -> Config:
+    cfg = Config.from_dict({
+        "env": {"name": "letterworld", "tasks": "Until_1_2_1_2", "num_envs": 4},
+        "encoder": {"name": "rgcn"},
+        "ppo": {"num_steps": 16, "batch_size": 32, "epochs": 2},
+        "frames": 6 * 4 * 16, "threads": 1, "checkpoint_every": 2, "out": str(out),
+        "log": {"progress": False, "tensorboard": False},
+    })
+    for key, value in changes.items():
+        setattr(cfg, key, value)
+    return cfg
+
+
+def rows(run_dir) -> list[dict[str, str]]:
+    with open(run_dir / "progress.csv", newline="") as f:
+        return [{k: v for k, v in r.items() if k not in WALL_CLOCK} for r in csv.DictReader(f)]
+
+
+def assert_same_weights(a: dict, b: dict) -> None:
+    assert a.keys() == b.keys()
+    for key in a:
+        assert torch.equal(a[key], b[key]), key
+
+
+def test_atomic_write_keeps_the_old_file_when_writing_fails(tmp_path, monkeypatch):
+    path = tmp_path / "checkpoint.pt"
+    ckpt.save(path, {"value": 1})
+
+    def fail(*args):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", fail)
+    with pytest.raises(OSError):
+        ckpt.save(path, {"value": 2})
+    monkeypatch.undo()
+    assert ckpt.load(path)["value"] == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint.pt"]  # no temp file left
+
+
+def test_resume_equals_uninterrupted_run(tmp_path):
+    full = train(small_config(tmp_path / "full"))
+    train(small_config(tmp_path / "cut"), stop_after=3)  # "killed" after 3 of 6 updates
+    assert ckpt.load(tmp_path / "cut" / ckpt.CHECKPOINT)["updates"] == 3
+    resumed = train(small_config(tmp_path / "cut"), resume=True)
+    assert (resumed.updates, resumed.frames) == (full.updates, full.frames) == (6, 384)
+    assert_same_weights(full.agent.state_dict(), resumed.agent.state_dict())
+    a = ckpt.load(tmp_path / "full" / ckpt.CHECKPOINT)
+    b = ckpt.load(tmp_path / "cut" / ckpt.CHECKPOINT)
+    assert a["rng"]["numpy"][1].tolist() == b["rng"]["numpy"][1].tolist()
+    assert torch.equal(a["rng"]["torch"], b["rng"]["torch"])
+    assert rows(tmp_path / "full") == rows(tmp_path / "cut")
+    assert len(resumed.history) == 6
+
+
+def test_resume_in_a_new_process_is_bit_identical(tmp_path):
+    full = train(small_config(tmp_path / "full"))
+    train(small_config(tmp_path / "cut"), stop_after=2)
+    script = textwrap.dedent(f"""
+        import torch
+        from lotus.ltl import parse
+        # Build other formulas first, so formula ids differ from the first process's.
+        for i in range(40):
+            parse(f"F (a & F b) | X c{{i}}")
+        from lotus.experiments.config import Config
+        from lotus.experiments.checkpoint import load
+        from lotus.experiments.train import train
+        cfg = Config.from_dict(load({str(tmp_path / "cut" / "checkpoint.pt")!r})["config"])
+        run = train(cfg, resume=True)
+        torch.save(run.agent.state_dict(), {str(tmp_path / "resumed.pt")!r})
+    """)
+    subprocess.run([sys.executable, "-c", script], check=True, timeout=120)
+    assert_same_weights(full.agent.state_dict(), torch.load(tmp_path / "resumed.pt"))
+    assert rows(tmp_path / "full") == rows(tmp_path / "cut")
+
+
+def test_existing_run_needs_resume_and_resume_keeps_learning_keys(tmp_path):
+    train(small_config(tmp_path / "run", frames=64))
+    with pytest.raises(ConfigError, match="--resume"):
+        train(small_config(tmp_path / "run", frames=64))
+    changed = small_config(tmp_path / "run", frames=128)
+    changed.ppo.lr = 1.0
+    with pytest.raises(ConfigError, match="'ppo'"):
+        train(changed, resume=True)
+    longer = train(small_config(tmp_path / "run", frames=128), resume=True)  # extend the run
+    assert longer.frames == 128
+
+
+def test_resume_without_checkpoint_starts_fresh(tmp_path):
+    run = train(small_config(tmp_path / "new", frames=64), resume=True)
+    assert run.updates == 1

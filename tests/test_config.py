@@ -1,0 +1,100 @@
+"""Configs: defaults, files, overrides, and errors that name the key."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+
+from lotus.experiments.config import (
+    Config,
+    ConfigError,
+    apply_overrides,
+    load_file,
+    resolve,
+    save,
+)
+
+
+def test_defaults_are_the_published_letterworld_settings():
+    cfg = Config()
+    assert cfg.env.name == "letterworld" and cfg.env.num_envs == 16
+    p = cfg.ppo
+    assert (p.num_steps, p.gamma, p.lr, p.epochs, p.batch_size, p.clip, p.gae_lambda,
+            p.ent_coef, p.timeout_as_terminal) == (128, 0.94, 3e-4, 4, 256, 0.2, 0.95, 0.01, True)
+    assert cfg.agent.actor_hidden == [64, 64, 64] and cfg.agent.critic_hidden == [64, 64]
+    assert cfg.device == "cpu"
+
+
+def test_overrides_parse_values_by_the_key_type():
+    cfg = apply_overrides(Config(), [
+        "frames=2e6", "ppo.lr=1e-3", "ppo.norm_adv=true", "env.num_envs=8",
+        "agent.actor_hidden=[32, 32]", "encoder.options.num_layers=4",
+        "env.options={fixed_map: true}", "out=null",
+    ])
+    assert cfg.frames == 2_000_000 and isinstance(cfg.frames, int)
+    assert cfg.ppo.lr == 1e-3 and cfg.ppo.norm_adv is True and cfg.env.num_envs == 8
+    assert cfg.agent.actor_hidden == [32, 32]
+    assert cfg.encoder.options == {"num_layers": 4}
+    assert cfg.env.options == {"fixed_map": True}
+    assert cfg.out is None
+
+
+@pytest.mark.parametrize("override, key", [
+    ("ppo.lrr=1", "ppo.lrr"),
+    ("nope=1", "nope"),
+    ("env.tasks.x=1", "env.tasks.x"),
+])
+def test_unknown_key_is_an_error_naming_it(override, key):
+    with pytest.raises(ConfigError, match=f"unknown config key '{key}'"):
+        apply_overrides(Config(), [override])
+
+
+@pytest.mark.parametrize("override, key, expected", [
+    ("ppo.lr=fast", "ppo.lr", "a number"),
+    ("frames=1.5", "frames", "an integer"),
+    ("ppo.norm_adv=maybe", "ppo.norm_adv", "true/false"),
+    ("agent.actor_hidden=[64, x]", "agent.actor_hidden[1]", "an integer"),
+])
+def test_bad_value_names_the_key_and_the_type(override, key, expected):
+    pattern = rf"config key {re.escape(repr(key))}.*expected {expected}"
+    with pytest.raises(ConfigError, match=pattern):
+        apply_overrides(Config(), [override])
+
+
+def test_file_errors_name_the_key(tmp_path):
+    path = tmp_path / "c.json"
+    path.write_text(json.dumps({"ppo": {"gamma": 0.9, "epochz": 3}}))
+    with pytest.raises(ConfigError, match=re.escape("unknown config key 'ppo.epochz'")):
+        resolve(path)
+    path.write_text(json.dumps({"env": {"num_envs": "many"}}))
+    with pytest.raises(ConfigError, match=re.escape("'env.num_envs': expected an integer")):
+        resolve(path)
+    path.write_text(json.dumps({"ppo": 3}))
+    with pytest.raises(ConfigError, match=re.escape("'ppo': expected a mapping")):
+        resolve(path)
+
+
+def test_range_checks():
+    with pytest.raises(ConfigError, match=re.escape("'ppo.batch_size': expected a positive")):
+        resolve(None, ["ppo.batch_size=0"])
+    with pytest.raises(ConfigError, match=re.escape("'ppo.gamma'")):
+        resolve(None, ["ppo.gamma=1.5"])
+    with pytest.raises(ConfigError, match=re.escape("'device'")):
+        resolve(None, ["device=tpu"])
+
+
+def test_precedence_and_yaml_round_trip(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text("frames: 1000\nseed: 3\nppo:\n  lr: 0.001\nencoder:\n  name: rgcn\n")
+    cfg = resolve(path, ["seed=4"], **{"encoder.name": "gat", "ppo.epochs": None})
+    assert (cfg.frames, cfg.seed, cfg.ppo.lr, cfg.encoder.name) == (1000, 4, 1e-3, "gat")
+    assert cfg.ppo.epochs == 4  # a flag left as None is not given
+    save(cfg, tmp_path / "resolved.yaml")
+    assert Config.from_dict(load_file(tmp_path / "resolved.yaml")) == cfg
+
+
+def test_run_dir_default_and_explicit():
+    assert str(Config(out="runs/x").run_dir()) == "runs/x"
+    assert Config().run_dir().name == "letterworld-rgtn-Eventually_1_5_1_4-s1"

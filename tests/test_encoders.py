@@ -1,0 +1,343 @@
+"""Task encoders: the shared contract for every registered encoder, then RGTN's own behaviour."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+import lotus.encoders as encoders
+from lotus.encoders.attention import EdgeAttention, SequenceAttention, complete_graph_edges
+from lotus.encoders.base import GraphInputs
+from lotus.ltl import FALSE, TRUE, formula_by_id, parse
+from lotus.ltl.graph import EDGE_LEFT, EDGE_SELF, EDGE_UNARY, NUM_EDGE_TYPES
+from lotus.ltl.samplers import make_sampler
+from lotus.ltl.vocabulary import Vocabulary
+
+LETTERS = list("abcdefghijkl")
+VOCAB = Vocabulary(LETTERS)
+ALL = encoders.available()
+LEARNED = [name for name in ALL if name != "none"]
+
+
+def _formulas() -> list:
+    rng = np.random.default_rng(7)
+    sampled = [make_sampler(name, LETTERS).sample(rng)
+               for name in ("Eventually_1_5_1_4", "Until_1_3_1_2") for _ in range(3)]
+    fixed = [parse(t) for t in ("a", "!a U b", "b U a", "F (a & F b)", "G !c & F d", "X (a | b)")]
+    return [*sampled, *fixed, TRUE, FALSE]  # constants: one-node graphs after progression
+
+
+FORMULAS = _formulas()
+IDS = np.array([f.id for f in FORMULAS], dtype=np.int64)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_thread():
+    # Tiny graphs: intra-op threads only add synchronisation, which on a shared CPU costs 10-100x.
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def _batch(seed: int = 0, size: int = 40) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return np.concatenate([IDS, IDS[rng.integers(0, len(IDS), size - len(IDS))]])
+
+
+def _make(name: str, seed: int = 0, **opts) -> encoders.TaskEncoder:
+    torch.manual_seed(seed)
+    return encoders.make(name, VOCAB, **opts)
+
+
+def _trainable(enc: torch.nn.Module) -> int:
+    return sum(p.numel() for p in enc.parameters() if p.requires_grad)
+
+
+# --------------------------------------------------------------------------- registry
+
+
+def test_registry_lists_the_paper_baselines() -> None:
+    assert set(ALL) == {"none", "lstm", "gru", "transformer", "rgcn", "hgt", "gat", "rgtn"}
+
+
+def test_unknown_encoder_names_the_valid_ones() -> None:
+    with pytest.raises(ValueError, match=r"unknown encoder 'rgtx'.*rgtn"):
+        encoders.make("rgtx", VOCAB)
+
+
+def test_unknown_option_is_named_with_the_valid_options() -> None:
+    with pytest.raises(ValueError, match=r"\['hiden_dim'\].*'rgtn'.*hidden_dim=32"):
+        encoders.make("rgtn", VOCAB, hiden_dim=16)
+
+
+@pytest.mark.parametrize(("opts", "message"), [
+    ({"mra": "bogus"}, r"mra: expected one of \['typed', 'shared', 'fixed', 'none'\]"),
+    ({"mha": "global"}, "mha: expected one of"),
+    ({"fusion": "mul"}, "fusion: expected one of"),
+    ({"readout": "max"}, "readout: expected one of"),
+    ({"num_layers": 0}, "num_layers: expected a positive integer"),
+    ({"heads": 5}, "heads: 5 does not divide hidden_dim 32"),
+    ({"mra": "none", "mha": "none"}, "cannot both be 'none'"),
+])
+def test_bad_rgtn_option_values_are_rejected(opts: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        encoders.make("rgtn", VOCAB, **opts)
+
+
+# --------------------------------------------------------------------------- every encoder
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_output_shape_and_kind(name: str) -> None:
+    enc = _make(name)
+    ids = _batch()
+    out = enc.encode_ids(ids, "cpu")
+    assert out.shape == (len(ids), enc.output_dim)
+    assert out.dtype == torch.float32 and torch.isfinite(out).all()
+    assert enc.input_kind in ("graph", "tokens", "none")
+    assert enc.encode_ids(np.zeros(0, dtype=np.int64)).shape == (0, enc.output_dim)
+    assert (enc.output_dim == 0) == (name == "none")
+
+
+@pytest.mark.parametrize("name", LEARNED)
+def test_batch_order_does_not_change_outputs(name: str) -> None:
+    enc = _make(name)
+    ids = _batch()
+    perm = np.random.default_rng(1).permutation(len(ids))
+    with torch.no_grad():
+        torch.testing.assert_close(enc.encode_ids(ids[perm]), enc.encode_ids(ids)[perm],
+                                   atol=1e-5, rtol=1e-4)
+
+
+@pytest.mark.parametrize("name", LEARNED)
+def test_gathering_equals_encoding_each_sample_alone(name: str) -> None:
+    enc = _make(name)
+    ids = _batch(size=24)
+    with torch.no_grad():
+        batched = enc.encode_ids(ids)
+        naive = torch.cat([enc.encode([formula_by_id(int(i))]) for i in ids])
+    torch.testing.assert_close(batched, naive, atol=1e-5, rtol=1e-4)
+
+
+@pytest.mark.parametrize("name", ["rgtn", "lstm"])
+def test_gathered_gradients_equal_per_sample_gradients(name: str) -> None:
+    """The PPO minibatch path: backward through the gather == backward through each sample."""
+    enc = _make(name)
+    ids = _batch(size=20)
+    weights = torch.randn(len(ids), enc.output_dim, generator=torch.Generator().manual_seed(3))
+    (enc.encode_ids(ids) * weights).sum().backward()
+    grads = {n: p.grad.clone() for n, p in enc.named_parameters() if p.grad is not None}
+    enc.zero_grad(set_to_none=True)
+    naive = torch.cat([enc.encode([formula_by_id(int(i))]) for i in ids])
+    (naive * weights).sum().backward()
+    assert grads
+    for n, p in enc.named_parameters():
+        if n in grads:
+            torch.testing.assert_close(grads[n], p.grad, atol=1e-4, rtol=1e-3, msg=n)
+
+
+@pytest.mark.parametrize("name", LEARNED)
+def test_gradients_reach_every_parameter(name: str) -> None:
+    enc = _make(name)
+    out = enc.encode_ids(_batch())
+    assert out.requires_grad
+    (out * torch.randn_like(out)).sum().backward()
+    missing = []
+    for n, p in enc.named_parameters():
+        if p.grad is None or not torch.isfinite(p.grad).all() or p.grad.abs().sum() == 0:
+            missing.append(n)
+    if name == "hgt":
+        # HGT's relation prior p_rel only scales attention scores: it gets no gradient where every
+        # softmax group of its edge type holds one edge (self-loops of leaves, constants), and
+        # none at all for edge types a formula tree never has (a constant as a child).
+        missing = [n for n in missing if ".p_rel." not in n]
+    assert not missing, f"no gradient reached {missing}"
+
+
+@pytest.mark.parametrize("name", LEARNED)
+def test_same_seed_same_encoder_other_seed_other_encoder(name: str) -> None:
+    ids = _batch()
+    with torch.no_grad():
+        a = _make(name, seed=11).encode_ids(ids)
+        b = _make(name, seed=11).encode_ids(ids)
+        c = _make(name, seed=12).encode_ids(ids)
+    assert torch.equal(a, b)
+    assert not torch.allclose(a, c)
+
+
+@pytest.mark.parametrize("name", LEARNED)
+def test_inference_mode_matches_grad_mode(name: str) -> None:
+    enc = _make(name)
+    ids = _batch()
+    with torch.inference_mode():
+        fast = enc.encode_ids(ids)
+    torch.testing.assert_close(fast, enc.encode_ids(ids).detach(), atol=1e-5, rtol=1e-4)
+
+
+@pytest.mark.parametrize("name", LEARNED)
+def test_distinct_formulas_get_distinct_embeddings(name: str) -> None:
+    with torch.no_grad():
+        out = _make(name).encode_ids(IDS)
+    # a U b vs b U a: only the left/right structure tells them apart.
+    until = [FORMULAS.index(parse("!a U b")), FORMULAS.index(parse("b U a"))]
+    assert not torch.allclose(out[until[0]], out[until[1]], atol=1e-4)
+    assert torch.cdist(out, out).add(torch.eye(len(out))).min() > 1e-5
+
+
+def test_none_encoder_is_empty() -> None:
+    enc = _make("none")
+    assert _trainable(enc) == 0
+    assert enc.encode_ids(_batch()).shape == (40, 0)
+
+
+def test_prepare_rejects_duplicates() -> None:
+    for name in ("rgtn", "lstm"):
+        with pytest.raises(ValueError, match="distinct"):
+            _make(name).prepare([FORMULAS[0], FORMULAS[0]], "cpu")
+
+
+# --------------------------------------------------------------------------- RGTN
+
+ABLATIONS = [
+    {"mra": "none"}, {"mra": "shared"}, {"mra": "fixed"},
+    {"mha": "none"}, {"mha": "standard"}, {"mha": "all"},
+    {"fusion": "add"}, {"fusion": "weighted"}, {"residual": False}, {"mra_group": "target"},
+]
+
+
+@pytest.mark.parametrize("opts", ABLATIONS,
+                         ids=lambda o: "-".join(f"{k}={v}" for k, v in o.items()))
+def test_rgtn_ablation_runs_and_changes_the_network(opts: dict) -> None:
+    ids = _batch()
+    base = _make("rgtn")
+    variant = _make("rgtn", **opts)
+    out = variant.encode_ids(ids)
+    out.sum().backward()
+    assert out.shape == (len(ids), 32) and torch.isfinite(out).all()
+    unused = [n for n, p in variant.named_parameters() if p.grad is None]
+    assert not unused, f"parameters outside the graph: {unused}"
+    with torch.no_grad():
+        same_output = torch.allclose(out, base.encode_ids(ids), atol=1e-5)
+    assert _trainable(variant) != _trainable(base) or not same_output
+
+
+def test_rgtn_parameter_counts_follow_the_ablations() -> None:
+    full = _trainable(_make("rgtn"))
+    assert _trainable(_make("rgtn", mra="shared")) < full
+    assert _trainable(_make("rgtn", mra="fixed")) < full
+    assert _trainable(_make("rgtn", mra="none")) < _trainable(_make("rgtn", mra="shared"))
+    assert _trainable(_make("rgtn", mha="none")) < full
+    assert _trainable(_make("rgtn", fusion="add")) < full
+    add = _trainable(_make("rgtn", fusion="add"))
+    assert _trainable(_make("rgtn", fusion="weighted")) == add + 2 * 6  # two logits per layer
+
+
+def test_rgtn_fixed_edge_parameters_do_not_train() -> None:
+    enc = _make("rgtn", mra="fixed")
+    mra = enc.layers[0].mra
+    before = mra.weight.clone()
+    opt = torch.optim.SGD(enc.parameters(), lr=0.1)
+    enc.encode_ids(_batch()).square().sum().backward()
+    opt.step()
+    assert "weight" in dict(mra.named_buffers()) and torch.equal(mra.weight, before)
+    # ... but the other layers did train.
+    assert not torch.equal(enc.layers[0].w0.weight.grad, torch.zeros_like(enc.layers[0].w0.weight))
+
+
+def test_rgtn_readouts_differ() -> None:
+    ids = _batch()
+    with torch.no_grad():
+        root = _make("rgtn", readout="root").encode_ids(ids)
+        mean = _make("rgtn", readout="mean").encode_ids(ids)
+    assert not torch.allclose(root, mean, atol=1e-4)
+    # a one-node graph (true) has root == mean
+    const = list(ids).index(TRUE.id)
+    torch.testing.assert_close(root[const], mean[const])
+
+
+def _dag_inputs() -> GraphInputs:
+    """A hand-built graph where targets have SEVERAL incoming edges of one type (formula trees
+    have at most one), so the per-(target, type) softmax is really tested."""
+    src = [1, 2, 3, 1, 2, 3, 0, 1, 2, 3, 4, 4]
+    dst = [0, 0, 0, 4, 4, 0, 0, 1, 2, 3, 4, 2]
+    typ = [EDGE_UNARY, EDGE_UNARY, EDGE_LEFT, EDGE_LEFT, EDGE_LEFT, EDGE_UNARY,
+           EDGE_SELF, EDGE_SELF, EDGE_SELF, EDGE_SELF, EDGE_SELF, EDGE_UNARY]
+    tokens = [VOCAB.index(t) for t in ("and", "a", "b", "eventually", "or")]
+    return GraphInputs(x=torch.tensor(tokens), edge_index=torch.tensor([src, dst]),
+                       edge_type=torch.tensor(typ), node_graph=torch.zeros(5, dtype=torch.long),
+                       roots=torch.tensor([0]))
+
+
+@pytest.mark.parametrize("group", ["type", "target"])
+@pytest.mark.parametrize("graph", ["dag", "formulas"])
+def test_rgtn_attention_sums_to_one(graph: str, group: str) -> None:
+    enc = _make("rgtn", mra_group=group)
+    inputs = _dag_inputs() if graph == "dag" else enc.prepare(FORMULAS, "cpu")
+    enc.keep_attention(True)
+    with torch.no_grad():
+        enc(inputs)
+    dst = inputs.edge_index[1]
+    n = inputs.num_nodes
+    for layer in enc.layers:
+        alpha = layer.mra.last_attention  # [E]
+        groups = dst * NUM_EDGE_TYPES + inputs.edge_type if group == "type" else dst
+        sums = torch.zeros(n * NUM_EDGE_TYPES).index_add_(0, groups, alpha)
+        present = torch.unique(groups)
+        torch.testing.assert_close(sums[present], torch.ones(len(present)))
+        heads = layer.mha.last_attention  # [E, heads]
+        per_target = torch.zeros(n, heads.shape[1]).index_add_(0, dst, heads)
+        torch.testing.assert_close(per_target, torch.ones_like(per_target))
+        if graph == "dag" or group == "target":  # several edges per group: not all 1
+            assert (alpha < 0.999).any()
+
+
+@pytest.mark.parametrize("group", ["type", "target"])
+def test_rgtn_mra_query_key_gradients_on_trees(group: str) -> None:
+    """Per-(target, type) softmax over formula trees sees one edge per group, so W_Q and W_K of
+    MRA get exactly zero gradient (the attention is constant 1); per-target grouping trains them."""
+    enc = _make("rgtn", mra_group=group)
+    enc.encode_ids(_batch()).square().sum().backward()
+    mra = enc.layers[0].mra
+    q, k, v = mra.weight.grad.view(3, -1, mra.channels).unbind(0)
+    assert v.abs().sum() > 0
+    if group == "type":
+        assert q.abs().sum() == 0 and k.abs().sum() == 0
+    else:
+        assert q.abs().sum() > 0 and k.abs().sum() > 0
+
+
+def test_rgtn_mra_separates_edge_types() -> None:
+    """With typed MRA alone, a U b and b U a differ; the shared-parameter MRA cannot tell left from
+    right on a tree, so without MHA the two collapse."""
+    until = [parse("a U b"), parse("b U a")]
+    with torch.no_grad():
+        typed = _make("rgtn", mha="none").encode(until)
+        shared = _make("rgtn", mha="none", mra="shared").encode(until)
+    assert not torch.allclose(typed[0], typed[1], atol=1e-4)
+    torch.testing.assert_close(shared[0], shared[1])
+
+
+def test_complete_graph_edges_cover_each_graph() -> None:
+    node_graph = torch.tensor([0, 0, 0, 1, 2, 2])
+    src, dst = complete_graph_edges(node_graph)
+    assert len(src) == 9 + 1 + 4
+    assert torch.equal(node_graph[src], node_graph[dst])
+    pairs = set(zip(src.tolist(), dst.tolist(), strict=True))
+    assert len(pairs) == len(src) and (0, 2) in pairs and (5, 4) in pairs
+
+
+def test_mha_all_ignores_node_order_standard_does_not() -> None:
+    """RGTN_all attends over the formula's node SET; RGTN_stand over its prefix SEQUENCE (with
+    positions, as a Transformer would), so only the former is permutation-equivariant."""
+    torch.manual_seed(0)
+    x, node_graph = torch.randn(5, 32), torch.zeros(5, dtype=torch.long)
+    perm = torch.tensor([0, 3, 1, 4, 2])
+    all_nodes = EdgeAttention(32, 4)
+    with torch.no_grad():
+        out = all_nodes(x, complete_graph_edges(node_graph))
+        torch.testing.assert_close(all_nodes(x[perm], complete_graph_edges(node_graph)), out[perm])
+        standard = SequenceAttention(32, 4)
+        out = standard(x, node_graph)
+        assert not torch.allclose(standard(x[perm], node_graph), out[perm], atol=1e-4)

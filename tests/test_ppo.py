@@ -1,0 +1,267 @@
+"""PPO: GAE by hand, the loss, the rollout/update mechanics, and learning a tiny task."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from lotus import encoders
+from lotus.experiments.config import Config
+from lotus.experiments.evaluate import evaluate
+from lotus.experiments.train import agent_spec, build_agent, make_env, seed_everything, train
+from lotus.ltl import parse
+from lotus.ltl.vocabulary import Vocabulary
+from lotus.rl import PPO, Agent, PPOConfig, TaskEmbeddingCache, compute_gae
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    # Tiny networks: one thread is faster and immune to other processes on a small machine.
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+# --------------------------------------------------------------------------- GAE
+
+
+def test_gae_matches_hand_computation():
+    # gamma 0.9, lambda 0.8; the episode ends after step 1, so step 1 does not bootstrap and the
+    # recursion restarts there.
+    rewards = np.array([[1.0], [0.0], [2.0]], dtype=np.float32)
+    values = np.array([[0.5], [0.4], [0.3]], dtype=np.float32)
+    ends = np.array([[0.0], [1.0], [0.0]], dtype=np.float32)
+    next_value = np.array([0.6], dtype=np.float32)
+    adv, ret = compute_gae(rewards, values, ends, next_value, gamma=0.9, lam=0.8)
+    # t=2: 2 + 0.9*0.6 - 0.3 = 2.24; t=1: 0 - 0.4 = -0.4 (ended);
+    # t=0: (1 + 0.9*0.4 - 0.5) + 0.9*0.8*(-0.4) = 0.86 - 0.288 = 0.572
+    np.testing.assert_allclose(adv[:, 0], [0.572, -0.4, 2.24], rtol=1e-6)
+    np.testing.assert_allclose(ret[:, 0], [1.072, 0.0, 2.54], rtol=1e-6)
+
+
+def test_gae_with_lambda_one_is_discounted_return_minus_value():
+    rng = np.random.default_rng(0)
+    rewards = rng.normal(size=(6, 3)).astype(np.float32)
+    values = rng.normal(size=(6, 3)).astype(np.float32)
+    next_value = rng.normal(size=3).astype(np.float32)
+    _, ret = compute_gae(rewards, values, np.zeros_like(rewards), next_value, 0.9, 1.0)
+    expected = np.zeros(3)
+    g = next_value.astype(np.float64)
+    for t in reversed(range(6)):
+        g = rewards[t] + 0.9 * g
+        expected = g if t == 0 else expected
+    np.testing.assert_allclose(ret[0], expected, rtol=1e-5)
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def tiny_config(**changes) -> Config:
+    cfg = Config.from_dict({
+        "env": {"name": "bootcamp", "tasks": "!b U a", "num_envs": 8},
+        "encoder": {"name": "none"},
+        "ppo": {"num_steps": 32, "batch_size": 64},
+        "frames": 4096, "threads": 1,
+        "log": {"progress": False, "tensorboard": False},
+    })
+    for key, value in changes.items():
+        section, _, name = key.rpartition("__")
+        setattr(getattr(cfg, section) if section else cfg, name, value)
+    return cfg
+
+
+def build(cfg: Config) -> tuple[Agent, PPO]:
+    seed_everything(cfg.seed)
+    env = make_env(cfg)
+    agent = build_agent(cfg, agent_spec(env), torch.device("cpu"))
+    ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed)
+    ppo.reset(seed=cfg.seed)
+    return agent, ppo
+
+
+# --------------------------------------------------------------------------- mechanics
+
+
+def test_published_settings_are_the_defaults():
+    c = PPOConfig()
+    assert (c.num_steps, c.gamma, c.lr, c.epochs, c.batch_size, c.clip, c.gae_lambda,
+            c.ent_coef, c.timeout_as_terminal) == (128, 0.94, 3e-4, 4, 256, 0.2, 0.95, 0.01, True)
+    assert Config().env.num_envs == 16
+
+
+def test_networks_have_ltl2action_shapes():
+    cfg = tiny_config(env__name="letterworld", encoder__name="rgcn")
+    agent, _ = build(cfg)
+    convs = [m for m in agent.obs_net.modules() if hasattr(m, "kernel")]
+    assert [m.out_channels for m in convs] == [16, 32, 64]
+    assert all(m.kernel == 2 for m in convs)
+    linear = [m for m in agent.actor if isinstance(m, torch.nn.Linear)]
+    assert [m.out_features for m in linear] == [64, 64, 64, 4]
+    assert linear[0].in_features == agent.obs_net.output_dim + agent.encoder.output_dim
+    critic = [m for m in agent.critic if isinstance(m, torch.nn.Linear)]
+    assert [m.out_features for m in critic] == [64, 64, 1]
+
+
+def test_rollout_fills_the_buffer_and_update_reports_losses():
+    _, ppo = build(tiny_config())
+    episodes = ppo.collect()
+    buf = ppo.buffer
+    assert buf.full and ppo.global_step == 32 * 8
+    assert buf.obs.shape == (32, 8, 1) and buf.actions.shape == (32, 8)
+    assert episodes and all(e.length > 0 for e in episodes)
+    stats = ppo.update()
+    for key in ("loss", "policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac",
+                "grad_norm", "explained_variance"):
+        assert np.isfinite(stats[key]), key
+    assert len(ppo.cache) == 0  # stale embeddings are dropped after the weights change
+
+
+def test_first_minibatch_ratio_is_one():
+    # Rollout and update compute the same log-probabilities for the same weights.
+    _, ppo = build(tiny_config(encoder__name="rgcn", env__tasks="Until_1_1_1_1"))
+    ppo.collect()
+    ppo.cfg.epochs = 1
+    seen = []
+    ppo.extra_losses.append(lambda a, mb, out: seen.append(
+        (a.log_prob(out.dist, mb.actions) - mb.log_probs).abs().max().item()) or {})
+    ppo.update()
+    assert seen[0] < 1e-5
+
+
+@pytest.mark.parametrize("task_grad", ["rl", "none"])
+def test_encoder_gradients_come_from_the_rl_loss(task_grad):
+    cfg = tiny_config(encoder__name="rgtn", env__tasks="Until_1_1_1_1")
+    cfg.agent.task_grad = task_grad
+    cfg.encoder.options = {"num_layers": 2}
+    agent, ppo = build(cfg)
+    before = [p.detach().clone() for p in agent.encoder.parameters()]
+    ppo.collect()
+    ppo.update()
+    changed = any(not torch.equal(b, p) for b, p in zip(before, agent.encoder.parameters(),
+                                                        strict=True))
+    assert changed == (task_grad == "rl")
+
+
+def test_extra_loss_hooks_are_added_and_logged():
+    _, ppo = build(tiny_config(encoder__name="rgcn", env__tasks="Until_1_1_1_1"))
+    grads = []
+
+    def hook(agent, mb, out):
+        # A representation add-on sees the encoder output with its graph intact.
+        assert out.task_embedding.requires_grad
+        assert mb.rewards.shape == mb.ends.shape == mb.values.shape
+        term = 0.0 * out.task_embedding.pow(2).mean()
+        grads.append(term)
+        return {"probe": term}
+
+    ppo.extra_losses.append(hook)
+    ppo.collect()
+    stats = ppo.update()
+    assert "probe" in stats and len(grads) == 4 * (32 * 8 // 64)
+
+
+def test_embedding_cache_equals_direct_encoding():
+    vocab = Vocabulary(list("abcd"))
+    enc = encoders.make("rgcn", vocab)
+    agent = Agent((1,), gym.spaces.Discrete(5), enc)
+    cache = TaskEmbeddingCache(agent)
+    ids = np.array([parse(t).id for t in ("F a", "!b U c", "F a", "F (a & F d)")])
+    first = cache(ids[:2])
+    both = cache(ids)
+    assert len(cache) == 3
+    with torch.no_grad():
+        direct = enc.encode_ids(ids)
+    torch.testing.assert_close(both, direct)
+    torch.testing.assert_close(first, direct[:2])
+
+
+# --------------------------------------------------------------------------- continuous actions
+
+
+class ReachTarget:
+    """A batched 1-D world with a Box action (test double for continuous control): move the point
+    to the target at +0.5; reward -|distance|; every episode is truncated after 8 steps."""
+
+    def __init__(self, num_envs: int = 4) -> None:
+        self.num_envs = num_envs
+        self.single_observation_space = gym.spaces.Dict(
+            {"obs": gym.spaces.Box(-2, 2, (1,), np.float32), "task": gym.spaces.Discrete(2**30)})
+        self.single_action_space = gym.spaces.Box(-0.25, 0.25, (1,), np.float32)
+        self.propositions = ("a",)
+        self.task = parse("F a").id
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        return {"obs": self.x[:, None].astype(np.float32),
+                "task": np.full(self.num_envs, self.task, dtype=np.int64)}
+
+    def reset(self, seed=None):
+        self.x = np.zeros(self.num_envs)
+        self.t = np.zeros(self.num_envs, dtype=np.int64)
+        self.ret = np.zeros(self.num_envs, dtype=np.float32)
+        return self._obs(), {}
+
+    def step(self, actions):
+        assert np.all(np.abs(actions) <= 0.25 + 1e-6)  # PPO clips Gaussian samples to the box
+        self.x = self.x + actions[:, 0]
+        self.t += 1
+        reward = (-np.abs(self.x - 0.5)).astype(np.float32)
+        self.ret += reward
+        truncated = self.t >= 8
+        final = self._obs()
+        info = {"episode_return": self.ret.copy(), "episode_length": self.t.copy(),
+                "success": np.zeros(self.num_envs, dtype=bool), "final_obs": final}
+        self.x[truncated], self.t[truncated], self.ret[truncated] = 0.0, 0, 0.0
+        return self._obs(), reward, np.zeros(self.num_envs, dtype=bool), truncated, info
+
+
+@pytest.mark.parametrize("timeout_as_terminal", [True, False])
+def test_continuous_actions(timeout_as_terminal):
+    torch.manual_seed(0)
+    env = ReachTarget()
+    agent = Agent((1,), env.single_action_space, encoders.make("none", Vocabulary(["a"])))
+    cfg = PPOConfig(num_steps=16, batch_size=32, lr=3e-3, timeout_as_terminal=timeout_as_terminal)
+    ppo = PPO(agent, env, cfg)
+    ppo.reset()
+    returns = []
+    for _ in range(15):
+        episodes = ppo.collect()
+        returns.append(np.mean([e.ret for e in episodes]))
+        stats = ppo.update()
+    assert ppo.buffer.actions.shape == (16, 4, 1)
+    assert np.isfinite(stats["loss"])
+    # Truncations bootstrap only when timeouts are not terminal.
+    assert (ppo.buffer.ends.sum() > 0) == timeout_as_terminal
+    assert np.mean(returns[-3:]) > np.mean(returns[:3])
+
+
+# --------------------------------------------------------------------------- learning
+
+
+def test_ppo_learns_a_tiny_task(tmp_path):
+    # LTL bootcamp, fixed task "!b U a": a uniformly random action hits a before b half the time;
+    # the trained policy must pick a.
+    cfg = tiny_config(out=str(tmp_path / "run"))
+    seed_everything(cfg.seed)
+    untrained = build_agent(cfg, agent_spec(make_env(cfg)), torch.device("cpu"))
+    before = evaluate(untrained, cfg, episodes=200)
+    run = train(cfg)
+    after = run.evaluate(episodes=200)
+    assert before["success_rate"] < 0.7
+    assert after["success_rate"] > 0.9
+    assert after["discounted_return"]["mean"] > before["discounted_return"]["mean"] + 0.5
+    assert run.history[-1]["success_rate"] > run.history[0]["success_rate"]
+
+
+def test_conv2x2_is_a_2x2_convolution():
+    from lotus.rl.networks import Conv2x2
+
+    torch.manual_seed(0)
+    ours, ref = Conv2x2(3, 5), torch.nn.Conv2d(3, 5, 2)
+    with torch.no_grad():
+        ref.weight.copy_(ours.linear.weight.view(5, 2, 2, 3).permute(0, 3, 1, 2))
+        ref.bias.copy_(ours.linear.bias)
+    x = torch.randn(4, 6, 7, 3)
+    torch.testing.assert_close(ours(x), ref(x.permute(0, 3, 1, 2)).permute(0, 2, 3, 1))
