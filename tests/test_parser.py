@@ -131,6 +131,8 @@ ERRORS: list[tuple[str, int, str]] = [
     ("F A", 2, "'A'"),
     ("a U Bee", 4, "'Bee'"),
     ("aB", 1, "contains 'B'"),
+    ("a & until", 4, "'until' is an operator name"),
+    ("F (not)", 3, "'not' is an operator name"),
     ("", 0, "empty formula"),
     ("   ", 0, "empty formula"),
     ("a b", 2, "trailing input"),
@@ -183,7 +185,7 @@ def test_parse_rejects_non_strings() -> None:
 
 @settings(max_examples=400, deadline=None)
 @given(st.lists(st.sampled_from(["a", "b", "F", "G", "X", "U", "!", "&", "|", "->", "(", ")",
-                                 "true", "A", "$", " "]), max_size=12))
+                                 "true", "not", "A", "$", " "]), max_size=12))
 def test_the_parser_never_fails_any_other_way(pieces: list[str]) -> None:
     """Arbitrary token soup either parses to a formula that round-trips or raises LTLSyntaxError
     pointing inside the text."""

@@ -554,3 +554,10 @@ def test_progression_of_non_cosafe_formulas_is_still_a_formula() -> None:
     assert progress(f, {"b"}) is Always(Not(a))
     assert progress(f, {"a", "b"}) is FALSE
     assert progress(Next(Always(a)), set()) is Always(a)
+
+
+def test_a_string_label_is_one_proposition_not_its_letters() -> None:
+    from lotus.ltl import parse, progress
+
+    assert progress(parse("F ab"), "ab").op == "true"
+    assert progress(parse("F a"), "ab") is parse("F a")

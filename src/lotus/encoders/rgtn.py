@@ -1,5 +1,5 @@
 """RGTN, the Relational Graph Transformer Network of LOTUS (§III-C, eq. 2), with every architecture
-ablation of Tables VIII-X as a constructor option.
+ablation of Tables VII-X as a constructor option.
 
 One RGTL, in the pre-LN form the text describes ("LN before each sub-layer, residual after each
 block"; eq. 2's ``LN(h) + h`` is read as that):
@@ -117,7 +117,7 @@ class RGTN(TaskEncoder):
     of every conjunct of LetterWorld's i.i.d. tasks, e.g. the 4th conjunct's ``F (a | b)`` sits 6
     hops down), ``output_dim=32`` (LTL2Action's task embedding size, so the agent heads match).
 
-    Ablations (LOTUS Tables VIII-X): ``mra`` typed | shared (RGTN_msg) | fixed | none;
+    Ablations (LOTUS Tables VII-X): ``mra`` typed | shared (RGTN_msg) | fixed | none;
     ``mha`` edge | standard (RGTN_stand) | all (RGTN_all) | none; ``fusion`` concat | add |
     weighted; ``residual=False``. ``readout`` root | mean. ``mra_group`` type | target: the MRA
     softmax per (target, edge type), as the paper, or per target across types (see

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from lotus.ltl.formula import (
     FALSE,
+    OPERATORS,
     TRUE,
     Always,
     And,
@@ -88,6 +89,12 @@ def _tokenize(text: str) -> list[_Token]:
                         text, i + bad,
                         f"proposition {word!r} contains {word[bad]!r}: expected a proposition "
                         "matching [a-z][a-z0-9_]*",
+                    )
+                if word in OPERATORS:  # prop() refuses these; say where, as a syntax error
+                    raise LTLSyntaxError(
+                        text, i,
+                        f"{word!r} is an operator name, not a proposition: expected a proposition "
+                        "(operators are written ! & | -> X F G U)",
                     )
                 tokens.append(_Token("prop", word, i))
             elif _temporal_prefix(word):

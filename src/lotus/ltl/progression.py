@@ -33,8 +33,16 @@ Label = frozenset[str]
 
 
 def progress(formula: Formula, true_props: Iterable[str]) -> Formula:
-    """The formula that must hold from the next step on, given the propositions true now."""
-    label = true_props if isinstance(true_props, frozenset) else frozenset(true_props)
+    """The formula that must hold from the next step on, given the propositions true now.
+
+    ``true_props`` is an iterable of names; a single string is one proposition, not its letters.
+    """
+    if isinstance(true_props, frozenset):
+        label = true_props
+    elif isinstance(true_props, str):
+        label = frozenset((true_props,))
+    else:
+        label = frozenset(true_props)
     cache = formula._progress
     found = cache.get(label)
     if found is None:
