@@ -45,7 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--encoders", default="all", help="comma list (default: all available)")
     p.add_argument("--rounds", type=int, default=3, help="timed updates per encoder")
     p.add_argument("--warmup", type=int, default=1, help="untimed updates first")
-    p.add_argument("--threads", type=int, default=0, help="torch threads (0: one per core)")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (0: one per core)")
     p.add_argument("--device", default="cpu")
     p.add_argument("--json", default=None, help="also write the results here")
     p.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides")

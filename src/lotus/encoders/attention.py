@@ -10,6 +10,7 @@ set (``mha="all"``) than MRA.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import torch
 from torch import Tensor, nn
@@ -17,23 +18,63 @@ from torch_geometric.nn import MessagePassing
 from torch_geometric.utils import softmax, to_dense_batch
 
 MRA_PARAMS = ("typed", "shared", "fixed")
-MRA_GROUPS = ("type", "target")
+MRA_GROUPS = ("type", "target-type", "target")
+
+
+class TypeGroups(NamedTuple):
+    """The padded dense layout of MRA's ``group="type"`` attention: the edges of each non-empty
+    (graph, edge type) group in one row of ``[num_groups, width]``. ``slot[e]`` is edge ``e``'s
+    flat position ``group * width + rank``; ``mask`` marks the occupied positions."""
+
+    slot: Tensor  # int64[E]
+    mask: Tensor  # bool[num_groups, width]
+
+
+def type_groups(edge_type: Tensor, edge_graph: Tensor, num_relations: int) -> TypeGroups:
+    """Group edges by (graph, edge type), vectorised: sort by the group key, number the non-empty
+    groups, and rank each edge inside its group by its sorted position minus its group's start."""
+    key = edge_graph * num_relations + edge_type
+    order = torch.argsort(key, stable=True)
+    _, group, counts = torch.unique_consecutive(key[order], return_inverse=True,
+                                                return_counts=True)
+    width = int(counts.max()) if counts.numel() else 0
+    starts = torch.cumsum(counts, 0) - counts
+    rank = torch.arange(order.shape[0], device=key.device) - starts[group]
+    slot = torch.empty_like(order)
+    slot[order] = group * width + rank
+    mask = torch.zeros(counts.shape[0] * width, dtype=torch.bool, device=key.device)
+    mask[slot] = True
+    return TypeGroups(slot, mask.view(counts.shape[0], width))
 
 
 class MultiRelationAttention(MessagePassing):
-    """Multi-Relation Attention: for edge type ``r``, ``q^r = W_Q^r h``, ``k^r``, ``v^r`` likewise,
-    and ``alpha_e = softmax(q^r_i . k^r_j / sqrt(d))`` over target ``i``'s incoming edges OF TYPE r.
+    """Multi-Relation Attention. For edge ``e = (u -> v)`` of type ``r``: query ``q_e = W_Q^r h_v``
+    (target), key ``k_e = W_K^r h_u`` and value ``v_e = W_V^r h_u`` (source). Returns per-node
+    messages, each node summing the per-edge messages of its incoming edges. ``group`` picks
+    which edges one softmax runs over:
+
+    * ``"type"`` (default): the paper's literal ``F_r = softmax(Q_r K_r^T / sqrt(d)) V_r`` with
+      ``Q_r, K_r, V_r`` in ``R^{|E_r| x d}``: within each graph, the edges of type ``r`` attend to
+      each other, ``F_r[e] = sum_{e'} softmax_{e'}(q_e . k_{e'} / sqrt(d)) v_{e'}`` over the edges
+      ``e'`` of type r IN THE SAME GRAPH (never across the graphs of a batch); ``m_rel`` puts
+      ``F_r[e]`` back at edge e's row, and node v receives the sum over its incoming edges. It is
+      the default because it is the paper's form and the only grouping that attends on formula
+      trees: e.g. a parent weighs the left children of every binary node of its formula, and
+      via the self-loops every node attends over all nodes of its formula.
+    * ``"target-type"``: a softmax over target ``v``'s incoming edges of type r. On formula TREES
+      every such group holds exactly one edge, so alpha == 1 and W_Q, W_K get no gradient: MRA
+      is then the typed message ``sum_r W_V^r h_child``.
+    * ``"target"``: over all of v's incoming edges (RGAT's "across-relation" attention): a node
+      weighs its children and itself with type-specific queries/keys.
 
     ``params``: ``"typed"`` (one learnable W_{Q,K,V}^r per type, the paper's MRA), ``"shared"``
     (one W_{Q,K,V} for all types: RGTN_msg), ``"fixed"`` (per-type but frozen at their random
     initialisation, stored as a buffer: RGTN_fixed). The softmax groups do not depend on
     ``params``, so each ablation changes only the parameters.
 
-    ``group="type"`` is the paper's per-(target, type) softmax. On formula TREES every such group
-    holds exactly one edge, so alpha == 1 and W_Q, W_K get no gradient: MRA is then the typed
-    message ``sum_r W_V^r h_child``. ``group="target"`` normalises over all of a target's
-    incoming edges instead (RGAT's "across-relation" attention), which keeps attention alive on
-    trees: a node weighs its left child, right child and itself with type-specific queries/keys.
+    With ``keep_attention``, ``last_attention`` holds the weights: ``[E]`` (one per edge) for the
+    target groupings; for ``"type"``, one per (query edge, key edge) pair of a group, ``[P]``,
+    with the pairs' edge indices in ``last_pairs`` (``[2, P]``, row 0 the query edge).
     """
 
     def __init__(self, channels: int, num_relations: int, params: str = "typed",
@@ -44,7 +85,7 @@ class MultiRelationAttention(MessagePassing):
         if group not in MRA_GROUPS:
             raise ValueError(f"mra_group: expected one of {list(MRA_GROUPS)}, got {group!r}")
         self.channels, self.num_relations, self.params = channels, num_relations, params
-        self.by_type = group == "type"
+        self.group = group
         self.sets = 1 if params == "shared" else num_relations
         weight = torch.empty(3 * self.sets * channels, channels)
         for chunk in weight.split(channels):  # Glorot per (Q|K|V, type) block, as nn.Linear would
@@ -55,9 +96,13 @@ class MultiRelationAttention(MessagePassing):
             self.weight = nn.Parameter(weight)
         self.scale = 1.0 / math.sqrt(channels)
         self.last_attention: Tensor | None = None
+        self.last_pairs: Tensor | None = None
         self.keep_attention = False
 
-    def forward(self, x: Tensor, edge_index: Tensor, edge_type: Tensor) -> Tensor:
+    def forward(self, x: Tensor, edge_index: Tensor, edge_type: Tensor, node_graph: Tensor,
+                groups: TypeGroups | None = None) -> Tensor:
+        """``node_graph`` (each node's graph) bounds the ``"type"`` attention to one graph;
+        ``groups`` = ``type_groups(...)`` may be passed in to share it between layers."""
         n, c, s = x.shape[0], self.channels, self.sets
         # One matmul gives every node's q/k/v under every type; each edge then picks its own row.
         qkv = (x @ self.weight.t()).view(n * 3 * s, c)
@@ -66,18 +111,46 @@ class MultiRelationAttention(MessagePassing):
         q_e = qkv[(dst * 3 + 0) * s + rel]
         k_e = qkv[(src * 3 + 1) * s + rel]
         v_e = qkv[(src * 3 + 2) * s + rel]
-        if self.by_type:
-            group, groups = dst * self.num_relations + edge_type, n * self.num_relations
+        if self.group == "type":
+            if groups is None:
+                groups = type_groups(edge_type, node_graph[dst], self.num_relations)
+            m_rel = self._type_attention(q_e, k_e, v_e, groups)  # [E, c], one row per edge
+            return x.new_zeros(n, c).index_add_(0, dst, m_rel)
+        if self.group == "target-type":
+            group, num_groups = dst * self.num_relations + edge_type, n * self.num_relations
         else:
-            group, groups = dst, n
+            group, num_groups = dst, n
         return self.propagate(edge_index, q_e=q_e, k_e=k_e, v_e=v_e, group=group,
-                              num_groups=groups, size=(n, n))
+                              num_groups=num_groups, size=(n, n))
+
+    def _type_attention(self, q_e: Tensor, k_e: Tensor, v_e: Tensor, groups: TypeGroups
+                        ) -> Tensor:
+        """``F_r[e]`` for every edge: one padded ``[width, width]`` attention per group."""
+        slot, mask = groups
+        shape = (*mask.shape, self.channels)
+
+        def dense(t: Tensor) -> Tensor:
+            return t.new_zeros(shape[0] * shape[1], shape[2]).index_copy_(0, slot, t).view(shape)
+
+        scores = torch.bmm(dense(q_e), dense(k_e).transpose(1, 2)) * self.scale
+        # A finite fill: padded query rows still see finite scores, so no NaN even in backward.
+        scores = scores.masked_fill(~mask.unsqueeze(1), torch.finfo(scores.dtype).min)
+        alpha = torch.softmax(scores, dim=-1)
+        if self.keep_attention:
+            pairs = mask.unsqueeze(2) & mask.unsqueeze(1)
+            edge_at = torch.full((mask.numel(),), -1, dtype=slot.dtype, device=slot.device)
+            edge_at[slot] = torch.arange(slot.shape[0], device=slot.device)
+            edge_at = edge_at.view(mask.shape)
+            query = edge_at.unsqueeze(2).expand(pairs.shape)[pairs]
+            key = edge_at.unsqueeze(1).expand(pairs.shape)[pairs]
+            self.last_attention, self.last_pairs = alpha.detach()[pairs], torch.stack([query, key])
+        return torch.bmm(alpha, dense(v_e)).view(-1, self.channels)[slot]
 
     def message(self, q_e: Tensor, k_e: Tensor, v_e: Tensor, group: Tensor,
                 num_groups: int) -> Tensor:
         alpha = softmax((q_e * k_e).sum(-1) * self.scale, group, num_nodes=num_groups)
         if self.keep_attention:
-            self.last_attention = alpha.detach()
+            self.last_attention, self.last_pairs = alpha.detach(), None
         return alpha.unsqueeze(-1) * v_e
 
 

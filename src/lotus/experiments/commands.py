@@ -27,7 +27,7 @@ def _train_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", help="random seed (default 1)")
     p.add_argument("--out", help="run folder (default runs/<env>-<encoder>-<tasks>-s<seed>)")
     p.add_argument("--device", help="cpu (default) or cuda")
-    p.add_argument("--threads", help="torch CPU threads (default: one per core)")
+    p.add_argument("--threads", help="torch CPU threads (default 1; 0 = one per core)")
     p.add_argument("--resume", action="store_true",
                    help="continue the run in --out from its last checkpoint")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -62,7 +62,10 @@ class Config:
     seed: int = 1
     out: str | None = None  # run folder; default runs/<env>-<encoder>-<tasks>-s<seed>
     device: str = "cpu"  # cpu | cuda | cuda:N
-    threads: int = 0  # torch CPU threads; 0 = one per core
+    # torch CPU threads (0 = one per core). 1 by default: the networks' ops are tiny, and on a
+    # 2-core machine 2 threads ran PPO 8x slower than 1 (thread hand-offs, and any other process
+    # on the second core stalls every op); the second core is left to the env and the OS.
+    threads: int = 1
     checkpoint_every: int = 50  # updates between checkpoints (one is always written at the end)
     deterministic: bool = False  # torch.use_deterministic_algorithms (slower on cuda)
 
