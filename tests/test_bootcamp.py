@@ -67,7 +67,7 @@ def test_check_env_and_registration():
 
 
 def test_batched_bootcamp_equals_single():
-    sampler = make_sampler("Until_1_3_1_2_OR_Eventually_1_5_1_4", PROPS)
+    sampler = make_sampler("Until_1_3_1_2_MIX_Eventually_1_5_1_4", PROPS)
     n, seed = 3, 7
     batched = make_bootcamp_vec(n, sampler, timeout=20)
     singles = [make_bootcamp(sampler, timeout=20) for _ in range(n)]

@@ -7,7 +7,12 @@ import pytest
 import torch
 
 import lotus.encoders as encoders
-from lotus.encoders.attention import EdgeAttention, SequenceAttention, complete_graph_edges
+from lotus.encoders.attention import (
+    EdgeAttention,
+    MultiRelationAttention,
+    SequenceAttention,
+    complete_graph_edges,
+)
 from lotus.encoders.base import GraphInputs
 from lotus.ltl import FALSE, TRUE, formula_by_id, parse
 from lotus.ltl.graph import EDGE_LEFT, EDGE_SELF, EDGE_UNARY, NUM_EDGE_TYPES
@@ -77,6 +82,7 @@ def test_unknown_option_is_named_with_the_valid_options() -> None:
     ({"mha": "global"}, "mha: expected one of"),
     ({"fusion": "mul"}, "fusion: expected one of"),
     ({"readout": "max"}, "readout: expected one of"),
+    ({"mra_group": "edge"}, r"mra_group: expected one of \['type', 'target-type', 'target'\]"),
     ({"num_layers": 0}, "num_layers: expected a positive integer"),
     ({"heads": 5}, "heads: 5 does not divide hidden_dim 32"),
     ({"mra": "none", "mha": "none"}, "cannot both be 'none'"),
@@ -203,7 +209,8 @@ def test_prepare_rejects_duplicates() -> None:
 ABLATIONS = [
     {"mra": "none"}, {"mra": "shared"}, {"mra": "fixed"},
     {"mha": "none"}, {"mha": "standard"}, {"mha": "all"},
-    {"fusion": "add"}, {"fusion": "weighted"}, {"residual": False}, {"mra_group": "target"},
+    {"fusion": "add"}, {"fusion": "weighted"}, {"residual": False},
+    {"mra_group": "target-type"}, {"mra_group": "target"},
 ]
 
 
@@ -258,19 +265,35 @@ def test_rgtn_readouts_differ() -> None:
 
 
 def _dag_inputs() -> GraphInputs:
-    """A hand-built graph where targets have SEVERAL incoming edges of one type (formula trees
-    have at most one), so the per-(target, type) softmax is really tested."""
-    src = [1, 2, 3, 1, 2, 3, 0, 1, 2, 3, 4, 4]
-    dst = [0, 0, 0, 4, 4, 0, 0, 1, 2, 3, 4, 2]
+    """A hand-built batch of two graphs where targets have SEVERAL incoming edges of one type
+    (formula trees have at most one), so the per-(target, type) softmax is really tested."""
+    src = [1, 2, 3, 1, 2, 3, 0, 1, 2, 3, 4, 4, 6, 5, 6]
+    dst = [0, 0, 0, 4, 4, 0, 0, 1, 2, 3, 4, 2, 5, 5, 6]
     typ = [EDGE_UNARY, EDGE_UNARY, EDGE_LEFT, EDGE_LEFT, EDGE_LEFT, EDGE_UNARY,
-           EDGE_SELF, EDGE_SELF, EDGE_SELF, EDGE_SELF, EDGE_SELF, EDGE_UNARY]
-    tokens = [VOCAB.index(t) for t in ("and", "a", "b", "eventually", "or")]
+           EDGE_SELF, EDGE_SELF, EDGE_SELF, EDGE_SELF, EDGE_SELF, EDGE_UNARY,
+           EDGE_UNARY, EDGE_SELF, EDGE_SELF]
+    tokens = [VOCAB.index(t) for t in ("and", "a", "b", "eventually", "or", "next", "c")]
     return GraphInputs(x=torch.tensor(tokens), edge_index=torch.tensor([src, dst]),
-                       edge_type=torch.tensor(typ), node_graph=torch.zeros(5, dtype=torch.long),
-                       roots=torch.tensor([0]))
+                       edge_type=torch.tensor(typ), node_graph=torch.tensor([0] * 5 + [1] * 2),
+                       roots=torch.tensor([0, 5]))
 
 
-@pytest.mark.parametrize("group", ["type", "target"])
+MRA_GROUP_NAMES = ["type", "target-type", "target"]
+
+
+def _check_type_attention(mra: MultiRelationAttention, inputs: GraphInputs) -> None:
+    """``"type"``: every edge's weights run over exactly the edges of its (graph, type) group."""
+    alpha, (query, key) = mra.last_attention, mra.last_pairs
+    edge_graph = inputs.node_graph[inputs.edge_index[1]]
+    group = edge_graph * NUM_EDGE_TYPES + inputs.edge_type
+    assert torch.equal(group[query], group[key])  # never across graphs or types
+    sizes = torch.bincount(group)
+    assert len(alpha) == int(sizes.square().sum())  # ... and every pair of a group
+    sums = torch.zeros(len(group)).index_add_(0, query, alpha)
+    torch.testing.assert_close(sums, torch.ones(len(group)))
+
+
+@pytest.mark.parametrize("group", MRA_GROUP_NAMES)
 @pytest.mark.parametrize("graph", ["dag", "formulas"])
 def test_rgtn_attention_sums_to_one(graph: str, group: str) -> None:
     enc = _make("rgtn", mra_group=group)
@@ -281,31 +304,85 @@ def test_rgtn_attention_sums_to_one(graph: str, group: str) -> None:
     dst = inputs.edge_index[1]
     n = inputs.num_nodes
     for layer in enc.layers:
-        alpha = layer.mra.last_attention  # [E]
-        groups = dst * NUM_EDGE_TYPES + inputs.edge_type if group == "type" else dst
-        sums = torch.zeros(n * NUM_EDGE_TYPES).index_add_(0, groups, alpha)
-        present = torch.unique(groups)
-        torch.testing.assert_close(sums[present], torch.ones(len(present)))
+        alpha = layer.mra.last_attention
+        if group == "type":
+            _check_type_attention(layer.mra, inputs)
+        else:
+            assert layer.mra.last_pairs is None and alpha.shape == dst.shape
+            groups = dst * NUM_EDGE_TYPES + inputs.edge_type if group == "target-type" else dst
+            sums = torch.zeros(n * NUM_EDGE_TYPES).index_add_(0, groups, alpha)
+            present = torch.unique(groups)
+            torch.testing.assert_close(sums[present], torch.ones(len(present)))
         heads = layer.mha.last_attention  # [E, heads]
         per_target = torch.zeros(n, heads.shape[1]).index_add_(0, dst, heads)
         torch.testing.assert_close(per_target, torch.ones_like(per_target))
-        if graph == "dag" or group == "target":  # several edges per group: not all 1
+        if graph == "dag" or group != "target-type":  # several edges per group: not all 1
             assert (alpha < 0.999).any()
 
 
-@pytest.mark.parametrize("group", ["type", "target"])
+@pytest.mark.parametrize("graph", ["dag", "formulas"])
+def test_rgtn_type_attention_matches_a_per_graph_per_type_loop(graph: str) -> None:
+    """The vectorised (graph, type) attention == softmax(Q_r K_r^T / sqrt(d)) V_r computed graph
+    by graph and type by type, each edge's row summed into its target; gradients too."""
+    torch.manual_seed(0)
+    inputs = _dag_inputs() if graph == "dag" else _make("rgtn").prepare(FORMULAS, "cpu")
+    mra = MultiRelationAttention(16, NUM_EDGE_TYPES)
+    x = torch.randn(inputs.num_nodes, 16, requires_grad=True)
+    out = mra(x, inputs.edge_index, inputs.edge_type, inputs.node_graph)
+    w_q, w_k, w_v = mra.weight.view(3, NUM_EDGE_TYPES, 16, 16).unbind(0)
+    src, dst = inputs.edge_index
+    expected = torch.zeros_like(out)
+    for g in range(inputs.num_graphs):
+        for r in range(NUM_EDGE_TYPES):
+            edges = ((inputs.node_graph[dst] == g) & (inputs.edge_type == r)).nonzero()[:, 0]
+            if len(edges) == 0:
+                continue
+            q = x[dst[edges]] @ w_q[r].T  # queries from the targets
+            k, v = x[src[edges]] @ w_k[r].T, x[src[edges]] @ w_v[r].T  # keys, values: sources
+            f_r = torch.softmax(q @ k.T / 4.0, dim=-1) @ v  # [|E_r|, d], one row per edge
+            expected = expected.index_add(0, dst[edges], f_r)
+    torch.testing.assert_close(out, expected)
+    weights = torch.randn_like(out)
+    got = torch.autograd.grad((out * weights).sum(), [x, mra.weight])
+    want = torch.autograd.grad((expected * weights).sum(), [x, mra.weight])
+    for a, b in zip(got, want, strict=True):
+        assert torch.isfinite(a).all()
+        torch.testing.assert_close(a, b)
+
+
+def test_rgtn_type_attention_stays_inside_each_graph() -> None:
+    """A formula encodes the same alone as inside a batch of other formulas (with the default
+    ``"type"`` grouping the self-loop group of a graph is all of its nodes: any leak across graphs
+    would show), and its gradient is the same."""
+    enc = _make("rgtn")
+    target = parse("F (a & F b)")
+    others = [f for f in FORMULAS if f != target]
+    alone = enc.encode([target])
+    batched = enc.encode([*others[:5], target, *others[5:]])
+    torch.testing.assert_close(batched[5:6], alone, atol=1e-5, rtol=1e-4)
+    torch.testing.assert_close(batched[:5], enc.encode(others[:5]), atol=1e-5, rtol=1e-4)
+    grad = torch.autograd.grad(alone.sum(), enc.layers[0].mra.weight)[0]
+    grad_batched = torch.autograd.grad(batched[5].sum(), enc.layers[0].mra.weight)[0]
+    torch.testing.assert_close(grad_batched, grad, atol=1e-5, rtol=1e-4)
+
+
+@pytest.mark.parametrize("group", MRA_GROUP_NAMES)
 def test_rgtn_mra_query_key_gradients_on_trees(group: str) -> None:
     """Per-(target, type) softmax over formula trees sees one edge per group, so W_Q and W_K of
-    MRA get exactly zero gradient (the attention is constant 1); per-target grouping trains them."""
-    enc = _make("rgtn", mra_group=group)
+    MRA get exactly zero gradient (the attention is constant 1); the paper's per-(graph, type)
+    attention (the default) and the per-target grouping train them."""
+    enc = _make("rgtn") if group == "type" else _make("rgtn", mra_group=group)
     enc.encode_ids(_batch()).square().sum().backward()
-    mra = enc.layers[0].mra
-    q, k, v = mra.weight.grad.view(3, -1, mra.channels).unbind(0)
-    assert v.abs().sum() > 0
-    if group == "type":
-        assert q.abs().sum() == 0 and k.abs().sum() == 0
-    else:
-        assert q.abs().sum() > 0 and k.abs().sum() > 0
+    for layer in enc.layers:
+        mra = layer.mra
+        assert mra.group == group
+        q, k, v = mra.weight.grad.view(3, -1, mra.channels).unbind(0)
+        assert v.abs().sum() > 0
+        if group == "target-type":
+            assert q.abs().sum() == 0 and k.abs().sum() == 0
+        else:
+            for w in (q, k):  # every type's W_Q^r, W_K^r
+                assert (w.view(NUM_EDGE_TYPES, -1).abs().sum(1) > 0).all()
 
 
 def test_rgtn_mra_separates_edge_types() -> None:

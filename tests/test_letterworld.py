@@ -253,7 +253,7 @@ def run_single_and_batched(task: TaskSpec, steps: int, num_envs: int = 3, seed: 
 
 @pytest.mark.parametrize("fixed_map", [False, True])
 def test_batched_equals_single_on_the_same_seed(fixed_map):
-    sampler = make_sampler("Until_1_3_1_2_OR_Eventually_1_5_1_4", PROPS)
+    sampler = make_sampler("Until_1_3_1_2_MIX_Eventually_1_5_1_4", PROPS)
     episodes = run_single_and_batched(sampler, steps=300, fixed_map=fixed_map, timeout=40)
     assert episodes > 20  # auto-resets were compared too
 

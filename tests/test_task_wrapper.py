@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import json
+import pickle
+import subprocess
+import sys
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -314,6 +319,42 @@ def test_wrapper_says_what_a_bare_env_lacks():
         TaskWrapper(gym.make("FrozenLake-v1"), "F goal", labelling=lambda env: set())
     with pytest.raises(TypeError, match="label"):
         TaskWrapper(gym.make("FrozenLake-v1"), "F goal", propositions=["goal"])
+
+
+_CHILD = """
+import json, pickle, sys
+import numpy as np
+from lotus.ltl import formula_by_id, parse
+for i in range(50):
+    parse(f"F x{i} & F y{i}")  # this process interns other formulas first: other ids
+envs = pickle.loads(open(sys.argv[1], "rb").read())
+out = []
+for a in np.load(sys.argv[2]):
+    obs, reward, *_, info = envs.step(a)
+    out.append([[formula_by_id(int(t)).text for t in obs["task"]], reward.tolist(),
+                [formula_by_id(int(t)).text for t in info["episode_task"]]])
+print(json.dumps(out))
+"""
+
+
+def test_pickled_batched_env_continues_in_another_process(tmp_path):
+    envs = make_letterworld_task_vec(4, "Until_1_3_1_2", fixed_map=True)
+    envs.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for a in rng.integers(0, 4, size=(30, 4)):
+        envs.step(a)
+    (tmp_path / "env.pkl").write_bytes(pickle.dumps(envs))
+    actions = rng.integers(0, 4, size=(40, 4))
+    np.save(tmp_path / "actions.npy", actions)
+    expected = []
+    for a in actions:
+        obs, reward, *_, info = envs.step(a)
+        expected.append([[formula_by_id(int(t)).text for t in obs["task"]], reward.tolist(),
+                         [formula_by_id(int(t)).text for t in info["episode_task"]]])
+    child = subprocess.run([sys.executable, "-c", _CHILD, str(tmp_path / "env.pkl"),
+                            str(tmp_path / "actions.npy")], capture_output=True, text=True,
+                           check=True, timeout=60)
+    assert json.loads(child.stdout) == expected
 
 
 def test_vec_env_accepts_any_batched_world():

@@ -1,7 +1,8 @@
 """RGTN's two attention views (LOTUS §III-C) as PyG message-passing layers, plus the dense variant
 its MHA ablation compares against.
 
-All three return per-NODE messages ``sum_{e -> i} alpha_e v_e``: the paper's per-edge messages
+All three return per-NODE messages, node i's sum of the per-edge messages of its incoming edges
+(``sum_{e -> i} alpha_e v_e``, or MRA's ``sum_{e -> i} F_r[e]``): the paper's per-edge messages
 ``h~_e = W_cat[m_rel_e || m_head_e]`` summed over a node's neighbours equal ``W_cat`` applied to
 the per-node sums (W_cat is linear and bias-free), and per-node sums let MHA use a different edge
 set (``mha="all"``) than MRA.
@@ -22,29 +23,45 @@ MRA_GROUPS = ("type", "target-type", "target")
 
 
 class TypeGroups(NamedTuple):
-    """The padded dense layout of MRA's ``group="type"`` attention: the edges of each non-empty
-    (graph, edge type) group in one row of ``[num_groups, width]``. ``slot[e]`` is edge ``e``'s
-    flat position ``group * width + rank``; ``mask`` marks the occupied positions."""
+    """The padded dense layout of MRA's ``group="type"`` attention, ``[rows, width]`` edge
+    positions. Each graph's edges fill two rows: its largest (graph, type) group, and all its
+    other groups together (on a formula tree: its n self-loops, and its n - 1 tree edges), which
+    pads about half as much as one row per group, all as wide as the largest group.
+
+    ``slot[e]``: edge e's flat position ``row * width + rank``. ``pairs``: the (query, key)
+    positions whose edges share a (graph, type) group. ``bias``: the additive score mask, 0 on
+    ``pairs`` and -inf elsewhere, except 0 along padded query positions (their softmax then stays
+    finite, so no NaN reaches the gradients; their outputs are dropped)."""
 
     slot: Tensor  # int64[E]
-    mask: Tensor  # bool[num_groups, width]
+    pairs: Tensor  # bool[rows, width, width]
+    bias: Tensor  # float[rows, width, width]
 
 
-def type_groups(edge_type: Tensor, edge_graph: Tensor, num_relations: int) -> TypeGroups:
-    """Group edges by (graph, edge type), vectorised: sort by the group key, number the non-empty
-    groups, and rank each edge inside its group by its sorted position minus its group's start."""
-    key = edge_graph * num_relations + edge_type
-    order = torch.argsort(key, stable=True)
-    _, group, counts = torch.unique_consecutive(key[order], return_inverse=True,
-                                                return_counts=True)
+def type_groups(edge_type: Tensor, edge_graph: Tensor, num_relations: int,
+                dtype: torch.dtype = torch.float32) -> TypeGroups:
+    """Lay out the (graph, edge type) groups of ``edge_graph`` (each edge's graph) for
+    ``MultiRelationAttention``, vectorised: rank each edge inside its row by its position in the
+    edges sorted by row, minus the row's start."""
+    device = edge_type.device
+    graphs = int(edge_graph.max()) + 1 if edge_graph.numel() else 0
+    sizes = torch.bincount(edge_graph * num_relations + edge_type,
+                           minlength=graphs * num_relations).view(graphs, num_relations)
+    row_key = 2 * edge_graph + (edge_type != sizes.argmax(1)[edge_graph]).long()
+    order = torch.argsort(row_key, stable=True)
+    _, row, counts = torch.unique_consecutive(row_key[order], return_inverse=True,
+                                              return_counts=True)
     width = int(counts.max()) if counts.numel() else 0
-    starts = torch.cumsum(counts, 0) - counts
-    rank = torch.arange(order.shape[0], device=key.device) - starts[group]
+    rank = torch.arange(order.shape[0], device=device) - (torch.cumsum(counts, 0) - counts)[row]
     slot = torch.empty_like(order)
-    slot[order] = group * width + rank
-    mask = torch.zeros(counts.shape[0] * width, dtype=torch.bool, device=key.device)
-    mask[slot] = True
-    return TypeGroups(slot, mask.view(counts.shape[0], width))
+    slot[order] = row * width + rank
+    types = torch.full((counts.shape[0] * width,), -1, dtype=edge_type.dtype, device=device)
+    types[slot] = edge_type
+    types = types.view(counts.shape[0], width)
+    pairs = (types.unsqueeze(2) == types.unsqueeze(1)) & (types >= 0).unsqueeze(2)
+    bias = torch.zeros(pairs.shape, dtype=dtype, device=device)
+    bias.masked_fill_(~(pairs | (types < 0).unsqueeze(2)), float("-inf"))
+    return TypeGroups(slot, pairs, bias)
 
 
 class MultiRelationAttention(MessagePassing):
@@ -113,7 +130,7 @@ class MultiRelationAttention(MessagePassing):
         v_e = qkv[(src * 3 + 2) * s + rel]
         if self.group == "type":
             if groups is None:
-                groups = type_groups(edge_type, node_graph[dst], self.num_relations)
+                groups = type_groups(edge_type, node_graph[dst], self.num_relations, x.dtype)
             m_rel = self._type_attention(q_e, k_e, v_e, groups)  # [E, c], one row per edge
             return x.new_zeros(n, c).index_add_(0, dst, m_rel)
         if self.group == "target-type":
@@ -125,22 +142,22 @@ class MultiRelationAttention(MessagePassing):
 
     def _type_attention(self, q_e: Tensor, k_e: Tensor, v_e: Tensor, groups: TypeGroups
                         ) -> Tensor:
-        """``F_r[e]`` for every edge: one padded ``[width, width]`` attention per group."""
-        slot, mask = groups
-        shape = (*mask.shape, self.channels)
+        """``F_r[e]`` for every edge, as padded ``[width, width]`` attentions (see ``TypeGroups``).
+        """
+        slot, pairs, bias = groups
+        shape = (bias.shape[0], bias.shape[1], self.channels)
 
         def dense(t: Tensor) -> Tensor:
             return t.new_zeros(shape[0] * shape[1], shape[2]).index_copy_(0, slot, t).view(shape)
 
-        scores = torch.bmm(dense(q_e), dense(k_e).transpose(1, 2)) * self.scale
-        # A finite fill: padded query rows still see finite scores, so no NaN even in backward.
-        scores = scores.masked_fill(~mask.unsqueeze(1), torch.finfo(scores.dtype).min)
+        scores = torch.baddbmm(bias.to(q_e.dtype), dense(q_e), dense(k_e).transpose(1, 2),
+                               alpha=self.scale)
         alpha = torch.softmax(scores, dim=-1)
         if self.keep_attention:
-            pairs = mask.unsqueeze(2) & mask.unsqueeze(1)
-            edge_at = torch.full((mask.numel(),), -1, dtype=slot.dtype, device=slot.device)
+            edge_at = torch.full((pairs.shape[0] * pairs.shape[1],), -1, dtype=slot.dtype,
+                                 device=slot.device)
             edge_at[slot] = torch.arange(slot.shape[0], device=slot.device)
-            edge_at = edge_at.view(mask.shape)
+            edge_at = edge_at.view(pairs.shape[:2])
             query = edge_at.unsqueeze(2).expand(pairs.shape)[pairs]
             key = edge_at.unsqueeze(1).expand(pairs.shape)[pairs]
             self.last_attention, self.last_pairs = alpha.detach()[pairs], torch.stack([query, key])

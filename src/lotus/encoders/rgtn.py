@@ -23,7 +23,9 @@ from lotus.encoders.attention import (
     EdgeAttention,
     MultiRelationAttention,
     SequenceAttention,
+    TypeGroups,
     complete_graph_edges,
+    type_groups,
 )
 from lotus.encoders.base import (
     READOUTS,
@@ -91,9 +93,11 @@ class RGTLayer(nn.Module):
         self.mlp = nn.Sequential(nn.Linear(channels, mlp_ratio * channels), nn.GELU(),
                                  nn.Linear(mlp_ratio * channels, channels))
 
-    def forward(self, h: Tensor, graph: GraphInputs, all_edges: Tensor | None = None) -> Tensor:
+    def forward(self, h: Tensor, graph: GraphInputs, all_edges: Tensor | None = None,
+                mra_groups: TypeGroups | None = None) -> Tensor:
         x = self.norm_attn(h)
-        m_rel = self.mra(x, graph.edge_index, graph.edge_type) if self.mra is not None else None
+        m_rel = (self.mra(x, graph.edge_index, graph.edge_type, graph.node_graph, mra_groups)
+                 if self.mra is not None else None)
         if self.mha is None:
             m_head = None
         elif self.mha_kind == "edge":
@@ -119,9 +123,11 @@ class RGTN(TaskEncoder):
 
     Ablations (LOTUS Tables VII-X): ``mra`` typed | shared (RGTN_msg) | fixed | none;
     ``mha`` edge | standard (RGTN_stand) | all (RGTN_all) | none; ``fusion`` concat | add |
-    weighted; ``residual=False``. ``readout`` root | mean. ``mra_group`` type | target: the MRA
-    softmax per (target, edge type), as the paper, or per target across types (see
-    ``MultiRelationAttention``: on trees the per-type softmax is over a single edge).
+    weighted; ``residual=False``. ``readout`` root | mean. ``mra_group`` type | target-type |
+    target, the edges one MRA softmax runs over (see ``MultiRelationAttention``): ``type``, the
+    default, is the paper's ``|E_r| x |E_r|`` attention among a formula's edges of one type, and
+    the only one that attends on trees; per (target, type), the other reading, is over a single
+    edge on a tree (alpha == 1, so MRA's W_Q, W_K get no gradient); per target across types.
     """
 
     input_kind = "graph"
@@ -140,6 +146,7 @@ class RGTN(TaskEncoder):
         check_choice("mra_group", mra_group, MRA_GROUPS)
         super().__init__(vocab, output_dim)
         self.readout_kind, self.mha_kind = readout, mha
+        self.type_groups = mra != "none" and mra_group == "type"
         self.embed = nn.Embedding(len(vocab), hidden_dim)
         self.layers = nn.ModuleList(
             RGTLayer(hidden_dim, heads, self.num_edge_types, mra, mha, fusion, residual, mlp_ratio,
@@ -152,8 +159,10 @@ class RGTN(TaskEncoder):
     def forward(self, inputs: GraphInputs) -> Tensor:
         h = self.embed(inputs.x)
         all_edges = complete_graph_edges(inputs.node_graph) if self.mha_kind == "all" else None
-        for layer in self.layers:
-            h = layer(h, inputs, all_edges)
+        groups = (type_groups(inputs.edge_type, inputs.node_graph[inputs.edge_index[1]],
+                              self.num_edge_types) if self.type_groups else None)
+        for layer in self.layers:  # the graph is the same in every layer: group its edges once
+            h = layer(h, inputs, all_edges, groups)
         return self.out(graph_readout(self.norm_out(h), inputs, self.readout_kind))
 
     def keep_attention(self, keep: bool = True) -> None:

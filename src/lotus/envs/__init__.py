@@ -16,14 +16,13 @@ from lotus.envs.registration import (
     register_envs,
 )
 from lotus.envs.task_wrapper import TaskWrapper
-from lotus.envs.tasks import TASK_ID_SPACE, UnsupportedTaskError, check_task
+from lotus.envs.tasks import UnsupportedTaskError, check_task, task_id_space
 from lotus.envs.vec_task import BatchedWorld, VecTaskEnv
 
 register_envs()
 
 __all__ = [
     "ENV_IDS",
-    "TASK_ID_SPACE",
     "BatchedWorld",
     "LTLBootcamp",
     "LTLBootcampVec",
@@ -40,4 +39,5 @@ __all__ = [
     "make_letterworld_task_vec",
     "parse_grid",
     "register_envs",
+    "task_id_space",
 ]

@@ -101,6 +101,11 @@ class ProgressionTable:
         self._reset_storage(max(64, 2 * len(set(formulas))))
         return np.array([self.state(f) for f in formulas], dtype=np.int64)
 
+    def __setstate__(self, state: dict) -> None:
+        # Formulas unpickle re-interned under this process's ids; the cached ids must follow.
+        self.__dict__.update(state)
+        self.ids[: len(self._formulas)] = [f.id for f in self._formulas]
+
     def _grow(self, rows: int | None = None, cols: int | None = None) -> None:
         rows = rows or self.next.shape[0]
         cols = cols or self.next.shape[1]

@@ -25,7 +25,14 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from lotus.envs.tasks import TASK_ID_SPACE, TaskChecker, TaskSpec, as_sampler, env_name, task_rng
+from lotus.envs.tasks import (
+    TaskChecker,
+    TaskSpec,
+    as_sampler,
+    env_name,
+    task_id_space,
+    task_rng,
+)
 from lotus.ltl.formula import FALSE, TRUE, Formula
 from lotus.ltl.parser import parse
 from lotus.ltl.progression import progress
@@ -71,7 +78,7 @@ class TaskWrapper(gym.Wrapper):
         self.task_reward = float(task_reward)
         self.timeout_terminal = timeout_terminal
         self.observation_space = spaces.Dict({"obs": env.observation_space,
-                                              "task": TASK_ID_SPACE})
+                                              "task": task_id_space()})
         self._check = TaskChecker(self.propositions, env_name(env.unwrapped))
         self._task_rng: np.random.Generator | None = None
         self.formula: Formula | None = None

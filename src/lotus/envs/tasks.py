@@ -13,10 +13,6 @@ from lotus.ltl.formula import Formula
 from lotus.ltl.parser import parse
 from lotus.ltl.samplers import FixedTask, TaskSampler, make_sampler
 
-# The "task" entry of an observation: a Formula.id (see lotus.ltl.formula.formula_by_id). Ids are
-# per process, so the space bounds nothing but the dtype.
-TASK_ID_SPACE = spaces.Discrete(np.iinfo(np.int64).max)
-
 # "Until_1_3_1_2", "Eventually_1_5_1_4_OR_Until_1_3_1_2", "Long_25": a family name, then numbers.
 _SAMPLER_NAME = re.compile(r"^[A-Z][A-Za-z]*_\d")
 
@@ -24,6 +20,15 @@ _SAMPLER_NAME = re.compile(r"^[A-Z][A-Za-z]*_\d")
 _TASK_STREAM = 1
 
 TaskSpec = TaskSampler | Formula | str
+
+
+def task_id_space() -> spaces.Discrete:
+    """The space of an observation's "task" entry: a ``Formula.id`` (``formula_by_id``).
+
+    Ids are per process and unbounded, so the space fixes only the dtype (int64); it is an
+    index, not a category to one-hot encode.
+    """
+    return spaces.Discrete(np.iinfo(np.int64).max)
 
 
 def is_sampler_name(text: str) -> bool:
@@ -75,12 +80,13 @@ class TaskChecker:
     def __init__(self, env_propositions: Iterable[str], env_name: str) -> None:
         self.propositions = frozenset(env_propositions)
         self.env_name = env_name
-        self._ok: set[int] = set()
+        # Formulas, not ids: ids are per process, and a pickled env must not trust old ones.
+        self._ok: set[Formula] = set()
 
     def __call__(self, task: Formula) -> Formula:
-        if task.id not in self._ok:
+        if task not in self._ok:
             check_task(task, self.propositions, self.env_name)
-            self._ok.add(task.id)
+            self._ok.add(task)
         return task
 
 

@@ -5,7 +5,10 @@ Contract (PPO and the evaluators are written against it):
 - ``reset(seed=None) -> (obs, info)``; env ``i`` is seeded with ``seed + i`` and then behaves
   exactly like a single :class:`~lotus.envs.task_wrapper.TaskWrapper` env reset with that seed.
 - ``obs = {"obs": float32[N, ...] (the world's observation), "task": int64[N]}`` where ``task``
-  holds ``Formula.id`` s (``lotus.ltl.formula_by_id``) of the current formulas.
+  holds ``Formula.id`` s (``lotus.ltl.formula_by_id``) of the current formulas: an index to look
+  formulas (and their cached graphs or encodings) up by, not a category. LetterWorld's ``obs`` is
+  ``float32[N, 7, 7, 13]``, channels last (see :mod:`lotus.envs.observation`); the bootcamp's is
+  a constant ``float32[N, 1]``.
 - ``step(actions int64[N]) -> (obs, reward float32[N], terminated bool[N], truncated bool[N],
   info)``. Finished envs are reset in the same call: the returned ``obs`` is already the new
   episode's; the last observation of the finished one is ``info["final_obs"]``.
@@ -32,7 +35,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from lotus.envs.progression_table import ProgressionTable
-from lotus.envs.tasks import TASK_ID_SPACE, TaskChecker, TaskSpec, as_sampler, task_rng
+from lotus.envs.tasks import TaskChecker, TaskSpec, as_sampler, task_id_space, task_rng
 from lotus.ltl.formula import Formula
 
 
@@ -84,7 +87,7 @@ class VecTaskEnv(VectorEnv):
                          "autoreset_mode": AutoresetMode.SAME_STEP}
         self.render_mode = world.render_mode
         self.single_observation_space = spaces.Dict({"obs": world.single_observation_space,
-                                                     "task": TASK_ID_SPACE})
+                                                     "task": task_id_space()})
         self.single_action_space = world.single_action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -95,7 +98,8 @@ class VecTaskEnv(VectorEnv):
         self._state = np.zeros(n, dtype=np.int64)
         self._return = np.zeros(n, dtype=np.float32)
         self._length = np.zeros(n, dtype=np.int64)
-        self._episode_task = np.zeros(n, dtype=np.int64)
+        self._episode_task = np.zeros(n, dtype=np.int64)  # ids, for info; formulas below
+        self._episode_formulas: list[Formula | None] = [None] * n
         self._all = np.arange(n, dtype=np.int64)
 
     def reset(self, *, seed: int | Sequence[int] | None = None,
@@ -171,8 +175,16 @@ class VecTaskEnv(VectorEnv):
         tasks = [self._check(self.sampler.sample(rngs[i])) for i in index.tolist()]
         self._state[index] = [self._table.state(f) for f in tasks]
         self._episode_task[index] = [f.id for f in tasks]
+        for i, f in zip(index.tolist(), tasks, strict=True):
+            self._episode_formulas[i] = f
         self._return[index] = 0.0
         self._length[index] = 0
+
+    def __setstate__(self, state: dict) -> None:
+        # An env restored in another process (a checkpoint) gets its ids from this process's
+        # interning; the progression table refreshes its own.
+        self.__dict__.update(state)
+        self._episode_task[:] = [-1 if f is None else f.id for f in self._episode_formulas]
 
     def _observation(self) -> dict[str, np.ndarray]:
         return {"obs": self.world.observe(), "task": self._table.ids[self._state]}

@@ -7,7 +7,6 @@ finish".
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -17,9 +16,9 @@ from lotus.experiments.config import Config
 from lotus.rl.agent import Agent, TaskEmbeddingCache
 
 
-def _mean_std(values: list[float]) -> dict[str, float]:
-    if not values:
-        return {"mean": math.nan, "std": math.nan}
+def _mean_std(values: list[float]) -> dict[str, float | None]:
+    if not values:  # null in JSON (NaN is not JSON)
+        return {"mean": None, "std": None}
     a = np.asarray(values, dtype=np.float64)
     return {"mean": float(a.mean()), "std": float(a.std())}
 
@@ -62,7 +61,8 @@ def summarise(records: list[dict[str, float]]) -> dict[str, Any]:
     successes = [r for r in records if r["success"]]
     return {
         "episodes": len(records),
-        "success_rate": float(np.mean([r["success"] for r in records])) if records else math.nan,
+        "successes": len(successes),
+        "success_rate": float(np.mean([r["success"] for r in records])) if records else None,
         "return": _mean_std([r["return"] for r in records]),
         "discounted_return": _mean_std([r["discounted_return"] for r in records]),
         "episode_length": _mean_std([r["length"] for r in records]),

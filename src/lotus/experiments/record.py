@@ -39,7 +39,11 @@ def record(agent: Agent, cfg: Config, path: str | Path, tasks: str | None = None
     for episode in range(episodes):
         # A single (not auto-resetting) env, so the state that ends the episode is drawn too.
         obs, _ = env.reset(seed=seed + episode)
-        frames.append(np.asarray(env.render()))
+        frame = env.render()
+        if not isinstance(frame, np.ndarray):
+            raise ValueError(f"--record: environment {cfg.env.name!r} does not render rgb_array "
+                             "frames")
+        frames.append(frame)
         done = False
         while not done:
             action = agent.act(obs["obs"][None], np.asarray([obs["task"]]),

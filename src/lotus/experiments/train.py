@@ -6,13 +6,15 @@ run is bit-identical to an uninterrupted one on the CPU: the checkpoint has the 
 moments, every RNG, the pickled environment (maps, RNG, step counters, current tasks) and the
 current observation, and checkpoints are only taken between updates, where the rollout buffer and
 the embedding cache are empty. What is NOT reproduced: wall-clock columns (``time``, ``fps``) and
-TensorBoard event files (new events are appended; ``purge_step`` hides the overlap). On CUDA,
+TensorBoard event files (new events are appended; ``purge_step`` hides the overlap). A run killed
+mid-update restarts from its last checkpoint (the frames since are simply redone). On CUDA,
 bit-identity also needs ``deterministic=true`` (some scatter kernels are non-deterministic).
+Resuming in a new process is also bit-identical: tasks are stored as formulas, not ids, and
+embedding batches follow first-occurrence order, never formula ids (which differ per process).
 """
 
 from __future__ import annotations
 
-import math
 import os
 import random
 import time
@@ -232,6 +234,7 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> R
                     start_frames=ppo.global_step)
     if state is not None:
         logger.load_state(state["episodes"])
+
     def write_checkpoint() -> None:
         ckpt.save(checkpoint_path, checkpoint_state(cfg, ppo, spec, logger, elapsed))
 
@@ -258,7 +261,3 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> R
         logger.close()
     # The CSV covers the whole run, also the part before a resume.
     return Run(run_dir, cfg, agent, ppo.global_step, ppo.updates, read_csv(logger.path))
-
-
-def updates_for(cfg: Config) -> int:
-    return math.ceil(cfg.frames / (cfg.env.num_envs * cfg.ppo.num_steps))
