@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
 
     print(f"# {len(names)} encoders, {frames} frames per update, {threads} threads, "
           f"{cores} cores, torch {torch.__version__}, device {args.device}", file=sys.stderr)
-    for name, ppo in runs.items():
+    for ppo in runs.values():
         for _ in range(args.warmup):
             ppo.collect()
             ppo.update()

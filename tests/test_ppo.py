@@ -265,3 +265,30 @@ def test_conv2x2_is_a_2x2_convolution():
         ref.bias.copy_(ours.linear.bias)
     x = torch.randn(4, 6, 7, 3)
     torch.testing.assert_close(ours(x), ref(x.permute(0, 3, 1, 2)).permute(0, 2, 3, 1))
+
+
+def test_representation_hooks_store_and_replay_the_rollout_embedding():
+    # The shape issue 5's task policy takes: sample ψ̂_π ~ N(ψ̂, 0.1) in the rollout, store it, and
+    # give the stored sample to the heads in updates (so PPO's first ratio is exactly 1).
+    class NoisyAgent(Agent):
+        def rollout_embedding(self, mean):
+            psi = mean + 0.1 * torch.randn_like(mean)
+            return psi, {"psi": psi}
+
+        def update_embedding(self, mean, extras):
+            return extras["psi"] + (mean - mean.detach())
+
+    cfg = tiny_config(encoder__name="rgcn", env__tasks="Until_1_1_1_1")
+    seed_everything(cfg.seed)
+    env = make_env(cfg)
+    plain = build_agent(cfg, agent_spec(env), torch.device("cpu"))
+    agent = NoisyAgent((1,), env.single_action_space, plain.encoder)
+    ppo = PPO(agent, env, cfg.ppo)
+    ppo.reset(seed=0)
+    ppo.collect()
+    assert ppo.buffer.extras["psi"].shape == (32, 8, agent.encoder.output_dim)
+    ratios = []
+    ppo.extra_losses.append(lambda a, mb, out: ratios.append(
+        (a.log_prob(out.dist, mb.actions) - mb.log_probs).abs().max().item()) or {})
+    ppo.update()
+    assert ratios[0] < 1e-5

@@ -40,11 +40,11 @@ class Run:
     """A finished (or resumed-and-finished) training run."""
 
     run_dir: Path
-    config: Config
-    agent: Agent
-    frames: int
-    updates: int
-    history: list[dict[str, float]] = field(default_factory=list)
+    config: Config = field(repr=False)
+    agent: Agent = field(repr=False)
+    frames: int = 0
+    updates: int = 0
+    history: list[dict[str, float]] = field(default_factory=list, repr=False)  # progress.csv
 
     def evaluate(self, tasks: str | None = None, episodes: int = 100, **kwargs: Any) -> dict:
         """Evaluate the trained agent (see ``lotus.experiments.evaluate.evaluate``)."""

@@ -18,17 +18,18 @@ from lotus.ltl.formula import (
     Formula,
 )
 
-_memo: dict[tuple[int, int], bool] = {}
-
-
 def entails(a: Formula, b: Formula) -> bool:
     """True when ``a`` is shown to imply ``b`` (``a ⊨ b``) by syntactic rules."""
     if a is b or b is TRUE or a is FALSE:
         return True
-    key = (a.id, b.id)
-    found = _memo.get(key)
+    # Constructors fold constants away, so every rule bottoms out in ``x is y`` for sub-formulas
+    # x of a and y of b: without a shared proposition nothing can be shown.
+    if not a.mask & b.mask:
+        return False
+    memo = a._entails
+    found = memo.get(b)
     if found is None:
-        found = _memo[key] = _entails(a, b)
+        found = memo[b] = _entails(a, b)
     return found
 
 

@@ -40,14 +40,16 @@ _PRECEDENCE: Final = {
 class Formula:
     """One interned LTL formula node. Build it with the constructors, never directly."""
 
-    __slots__ = ("__weakref__", "_progress", "args", "id", "name", "op", "text")
+    __slots__ = ("__weakref__", "_entails", "_progress", "args", "id", "mask", "name", "op", "text")
 
     op: str
     args: tuple[Formula, ...]
     name: str | None
     text: str
     id: int
+    mask: int  # one bit per proposition that occurs: a quick test for shared propositions
     _progress: dict
+    _entails: dict
 
     def __setattr__(self, key: str, value: object) -> None:
         raise AttributeError("Formula objects are immutable")
@@ -79,6 +81,7 @@ class Formula:
 
 _table: dict[tuple, Formula] = {}
 _by_id: list[Formula] = []
+_proposition_bits: dict[str, int] = {}
 
 
 def _intern(op: str, args: tuple[Formula, ...], name: str | None) -> Formula:
@@ -93,7 +96,15 @@ def _intern(op: str, args: tuple[Formula, ...], name: str | None) -> Formula:
     setter(node, "name", name)
     setter(node, "text", _render(op, args, name))
     setter(node, "id", len(_by_id))
+    if op == PROP:
+        mask = 1 << _proposition_bits.setdefault(name, len(_proposition_bits))  # type: ignore[arg-type]
+    else:
+        mask = 0
+        for child in args:
+            mask |= child.mask
+    setter(node, "mask", mask)
     setter(node, "_progress", {})
+    setter(node, "_entails", {})
     _table[key] = node
     _by_id.append(node)
     return node
@@ -234,8 +245,13 @@ def _junction(op: str, operands: Iterable[Formula]) -> Formula:
     for f in items:
         if f.op == NOT and f.args[0] in flat:  # p & !p = false, p | !p = true
             return zero
-    if len(items) > 1:
-        items = _absorb(op, items)
+    if len(items) == 1:
+        return items[0]
+    # Seen before: its operands survived absorption then, so they do now.
+    found = _table.get((op, *items))
+    if found is not None:
+        return found
+    items = _absorb(op, items)
     if len(items) == 1:
         return items[0]
     return _intern(op, tuple(items), None)
