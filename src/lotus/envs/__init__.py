@@ -18,8 +18,10 @@ from lotus.envs.registration import (
 from lotus.envs.task_wrapper import TaskWrapper
 from lotus.envs.tasks import UnsupportedTaskError, check_task, task_id_space
 from lotus.envs.vec_task import BatchedWorld, VecTaskEnv
+from lotus.envs.zones import make_zone_task, make_zone_task_vec, register_zone_envs
 
 register_envs()
+register_zone_envs()
 
 __all__ = [
     "ENV_IDS",
@@ -37,7 +39,10 @@ __all__ = [
     "make_bootcamp_vec",
     "make_letterworld_task",
     "make_letterworld_task_vec",
+    "make_zone_task",
+    "make_zone_task_vec",
     "parse_grid",
     "register_envs",
+    "register_zone_envs",
     "task_id_space",
 ]

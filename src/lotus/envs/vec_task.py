@@ -9,7 +9,7 @@ Contract (PPO and the evaluators are written against it):
   formulas (and their cached graphs or encodings) up by, not a category. LetterWorld's ``obs`` is
   ``float32[N, 7, 7, 13]``, channels last (see :mod:`lotus.envs.observation`); the bootcamp's is
   a constant ``float32[N, 1]``.
-- ``step(actions int64[N]) -> (obs, reward float32[N], terminated bool[N], truncated bool[N],
+- ``step(actions[N, ...]) -> (obs, reward float32[N], terminated bool[N], truncated bool[N],
   info)``. Finished envs are reset in the same call: the returned ``obs`` is already the new
   episode's; the last observation of the finished one is ``info["final_obs"]``.
 - ``info`` arrays, all ``[N]``, valid where ``terminated | truncated``: ``episode_return``
@@ -121,9 +121,12 @@ class VecTaskEnv(VectorEnv):
                                                   np.ndarray, dict[str, Any]]:
         if self._task_rngs is None:
             raise RuntimeError("call reset() before step()")
-        actions = np.asarray(actions, dtype=np.int64)
-        if actions.shape != (self.num_envs,):
-            raise ValueError(f"expected {self.num_envs} actions, got shape {actions.shape}")
+        # Discrete worlds take int64 moves, continuous ones (ZoneEnv) float vectors.
+        space = self.single_action_space
+        actions = np.asarray(actions, dtype=space.dtype)
+        if actions.shape != (self.num_envs, *space.shape):
+            raise ValueError(f"expected actions of shape {(self.num_envs, *space.shape)}, "
+                             f"got {actions.shape}")
         if len(self._table) > self._table.max_states:
             self._state = self._table.compact(self._state)
         env_reward, env_terminated, env_truncated, labels = self.world.step_world(actions)

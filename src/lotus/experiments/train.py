@@ -78,8 +78,10 @@ def _env_factories(batched: bool = True) -> dict[str, Any]:
     from lotus import envs
 
     if batched:
-        return {"letterworld": envs.make_letterworld_task_vec, "bootcamp": envs.make_bootcamp_vec}
-    return {"letterworld": envs.make_letterworld_task, "bootcamp": envs.make_bootcamp}
+        return {"letterworld": envs.make_letterworld_task_vec, "bootcamp": envs.make_bootcamp_vec,
+                "zones": envs.make_zone_task_vec}
+    return {"letterworld": envs.make_letterworld_task, "bootcamp": envs.make_bootcamp,
+            "zones": envs.make_zone_task}
 
 
 def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,

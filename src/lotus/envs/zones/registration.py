@@ -48,50 +48,11 @@ def make_zone_task_vec(num_envs: int = 16, task: TaskSpec = DEFAULT_TASK, *,
                        render_mode: str | None = None, task_reward: float = 1.0,
                        timeout_terminal: bool = False, **world: Any) -> VecTaskEnv:
     """``num_envs`` ZoneEnv TL-MDPs on one MjModel; ``world`` goes to :class:`ZoneVec`."""
+    from lotus.envs.vec_task import VecTaskEnv
     from lotus.envs.zones.zone_vec import ZoneVec
 
     zone_vec = ZoneVec(num_envs, render_mode, **world)
-    return _continuous_task_env()(zone_vec, task, task_reward=task_reward,
-                                  timeout_terminal=timeout_terminal)
-
-
-def _continuous_task_env() -> type:
-    """VecTaskEnv, taught to pass float actions through.
-
-    Stop-gap: ``VecTaskEnv.step`` casts actions to int64 (LetterWorld's discrete moves). Until it
-    casts to the world's action space instead, the float actions are latched here and the world
-    reads them from the latch; everything else (tasks, progression, rewards, auto-reset) is
-    VecTaskEnv's own code.
-    """
-    from lotus.envs.vec_task import VecTaskEnv
-
-    class ContinuousVecTaskEnv(VecTaskEnv):
-        def __init__(self, world: Any, *args: Any, **kwargs: Any) -> None:
-            super().__init__(_LatchedActions(world), *args, **kwargs)
-
-        def step(self, actions: np.ndarray) -> tuple:
-            shape = (self.num_envs, *self.single_action_space.shape)
-            actions = np.asarray(actions, dtype=np.float32)
-            if actions.shape != shape:
-                raise ValueError(f"expected actions of shape {shape}, got {actions.shape}")
-            self.world.latched = actions
-            return super().step(np.zeros(self.num_envs, dtype=np.int64))
-
-    return ContinuousVecTaskEnv
-
-
-class _LatchedActions:
-    """A BatchedWorld proxy whose ``step_world`` uses the latched float actions."""
-
-    def __init__(self, world: Any) -> None:
-        self.inner = world
-        self.latched: np.ndarray | None = None
-
-    def step_world(self, _ignored: np.ndarray) -> tuple:
-        return self.inner.step_world(self.latched)
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self.inner, name)
+    return VecTaskEnv(zone_vec, task, task_reward=task_reward, timeout_terminal=timeout_terminal)
 
 
 _HERE = __name__
