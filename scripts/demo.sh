@@ -1,11 +1,28 @@
 #!/usr/bin/env bash
-# The main job: install into .venv, then a short demonstration.
-# Until training lands this shows the LTL machinery; it becomes train + evaluate afterwards.
+# The main job: install into .venv, train RGTN on LetterWorld for a few minutes, evaluate it on the
+# i.i.d. and Depth-up splits of the partially-ordered tasks, and print the table.
+#   DEMO_FRAMES=500000 DEMO_ENCODER=lotus bash scripts/demo.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install.sh
+frames=${DEMO_FRAMES:-200000}
+encoder=${DEMO_ENCODER:-rgtn}
+out=${DEMO_OUT:-runs/demo-$encoder}
 lotus=.venv/bin/lotus
-$lotus tasks splits
-echo; echo "== five i.i.d. avoidance tasks"; $lotus tasks sample Until_1_3_1_2 -n 5 --seed 0
-echo; echo "== progression of a partially-ordered task"; $lotus tasks progress "F (a & F (b | c))" a - c
-echo; echo "== its progression automaton"; $lotus tasks dfa "!a U (b & F c)"
+if [ -f "$out/checkpoint.pt" ]; then resume=--resume; else resume=; fi
+$lotus train --env letterworld --tasks Eventually_1_5_1_4 --encoder "$encoder" \
+    --frames "$frames" --seed 1 --out "$out" $resume
+for split in Eventually_1_5_1_4 Eventually_10_15_1_4; do
+    $lotus eval "$out" --tasks "$split" --episodes 200 --seed 0 --json "$out/eval-$split.json" >/dev/null
+done
+.venv/bin/python - "$out" <<'PY'
+import json, sys
+from pathlib import Path
+run = Path(sys.argv[1])
+print(f"\n{'split':<24}{'success':>9}{'return':>16}{'disc. return':>16}")
+for name, split in (("i.i.d.", "Eventually_1_5_1_4"), ("Depth-up", "Eventually_10_15_1_4")):
+    r = json.loads((run / f"eval-{split}.json").read_text())
+    ret, disc = r["return"], r["discounted_return"]
+    print(f"{name + ' ' + split:<24}{r['success_rate']:>9.2f}"
+          f"{ret['mean']:>9.2f} ± {ret['std']:<4.2f}{disc['mean']:>9.2f} ± {disc['std']:<4.2f}")
+PY

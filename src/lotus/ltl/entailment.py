@@ -18,6 +18,7 @@ from lotus.ltl.formula import (
     Formula,
 )
 
+
 def entails(a: Formula, b: Formula) -> bool:
     """True when ``a`` is shown to imply ``b`` (``a ⊨ b``) by syntactic rules."""
     if a is b or b is TRUE or a is FALSE:

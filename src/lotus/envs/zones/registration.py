@@ -21,7 +21,6 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
-import numpy as np
 
 if TYPE_CHECKING:
     from lotus.envs.task_wrapper import TaskWrapper
