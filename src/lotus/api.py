@@ -110,8 +110,13 @@ class TrainedAgent:
                 f"tasks={self.config.env.tasks!r})")
 
 
-def load(run_dir: str | Path, device: str = "cpu") -> TrainedAgent:
-    """The agent of a run folder (its last checkpoint), ready to ``act``."""
+def load(run_dir: str | Path, device: str = "cpu",
+         sample_at_eval: bool | None = None) -> TrainedAgent:
+    """The agent of a run folder (its last checkpoint), ready to ``act``.
+
+    With LOTUS's add-on (``lotus``, ``tlpg``, ``<encoder>+lotus`` ...) the heads see the mean
+    task representation ψ̂; ``sample_at_eval=True`` samples ψ̂_π ~ N(ψ̂, ϱ) instead (default: the
+    run's ``representation.sample_at_eval``)."""
     from lotus.experiments import checkpoint as ckpt
     from lotus.experiments.train import build_agent
 
@@ -124,4 +129,11 @@ def load(run_dir: str | Path, device: str = "cpu") -> TrainedAgent:
     agent = build_agent(cfg, state["agent_spec"], torch.device(device))
     agent.load_state_dict(state["model"])
     agent.eval()
+    rep = getattr(agent, "representation", None)
+    if sample_at_eval is not None:
+        if rep is None:
+            raise ValueError(f"load(sample_at_eval=...): encoder {cfg.encoder.name!r} has no "
+                             "representation add-on")
+        rep.config = rep.config.replace(sample_at_eval=bool(sample_at_eval))
+        cfg.representation.sample_at_eval = bool(sample_at_eval)
     return TrainedAgent(agent, cfg, run_dir)

@@ -1,9 +1,10 @@
 """Checkpoints: everything a killed run needs to continue as if it had never stopped.
 
 A checkpoint holds the model and optimiser state, the python / numpy / torch RNG states (and the
-minibatch shuffling generator), the pickled batched environment (its maps, RNG, step counters and
-current tasks: formulas pickle by structure, so they survive a new process), the current observation
-(tasks stored as formulas, not process-local ids), the frame/update counters and the config.
+minibatch shuffling generator, and the run's own named generators, e.g. LOTUS's), the pickled
+batched environment (its maps, RNG, step counters and current tasks: formulas pickle by structure,
+so they survive a new process), the current observation (tasks stored as formulas, not
+process-local ids), the frame/update counters and the config.
 
 Written atomically: to a temporary file in the same folder, flushed to disk, then renamed over the
 old one, so a kill at any moment leaves either the previous or the new checkpoint, never half.
@@ -16,6 +17,7 @@ import os
 import pickle
 import random
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -65,20 +67,33 @@ def load(path: str | Path, map_location: str | torch.device = "cpu") -> dict[str
 # --------------------------------------------------------------------------- pieces
 
 
-def rng_state() -> dict[str, Any]:
+def rng_state(generators: Mapping[str, torch.Generator] | None = None) -> dict[str, Any]:
+    """The global RNGs, and the named ``generators`` a run owns (e.g. LOTUS's rollout and loss
+    generators) under ``"generators"``."""
     state = {"python": random.getstate(), "numpy": np.random.get_state(),
              "torch": torch.get_rng_state()}
     if torch.cuda.is_available() and torch.cuda.is_initialized():
         state["cuda"] = torch.cuda.get_rng_state_all()
+    if generators:
+        state["generators"] = {name: g.get_state() for name, g in generators.items()}
     return state
 
 
-def set_rng_state(state: dict[str, Any]) -> None:
+def set_rng_state(state: dict[str, Any],
+                  generators: Mapping[str, torch.Generator] | None = None) -> None:
+    """Restore what ``rng_state`` saved; every generator in ``generators`` must be in it."""
+    saved = state.get("generators", {})
+    missing = sorted(set(generators or {}) - set(saved))
+    if missing:
+        raise ValueError(f"checkpoint has no state for generator(s) {missing} (saved: "
+                         f"{sorted(saved)})")
     random.setstate(state["python"])
     np.random.set_state(state["numpy"])
     torch.set_rng_state(state["torch"])
     if "cuda" in state and torch.cuda.is_available():
         torch.cuda.set_rng_state_all(state["cuda"])
+    for name, g in (generators or {}).items():
+        g.set_state(saved[name])
 
 
 def obs_to_portable(obs: dict[str, np.ndarray]) -> dict[str, Any]:

@@ -11,6 +11,7 @@ from pathlib import Path
 TRAIN_EPILOG = """\
 extra arguments are config overrides, key=value with dotted keys, e.g.
   ppo.lr=1e-3 env.num_envs=8 encoder.options.hidden=64 log.tensorboard=false
+  representation.encoder_grad=all representation.tlpg_signal=advantage (with --encoder lotus)
 precedence: defaults < --config file < flags < overrides. The resolved config is written to
 <out>/config.yaml."""
 
@@ -22,7 +23,9 @@ def _train_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", help="YAML or JSON config file")
     p.add_argument("--env", help="environment (default letterworld)")
     p.add_argument("--tasks", help="task sampler name or one formula (default Eventually_1_5_1_4)")
-    p.add_argument("--encoder", help="task encoder (default rgtn; see lotus.encoders.available())")
+    p.add_argument("--encoder", help="task encoder or agent variant (default rgtn; an encoder of "
+                   "lotus.encoders.available(), or lotus, tlpg, <encoder>+lotus, <encoder>+tlpg: "
+                   "LOTUS's representation add-on, set by representation.* overrides)")
     p.add_argument("--frames", help="environment frames to train for (e.g. 2e6)")
     p.add_argument("--seed", help="random seed (default 1)")
     p.add_argument("--out", help="run folder (default runs/<env>-<encoder>-<tasks>-s<seed>)")
@@ -64,6 +67,8 @@ def _eval_parser() -> argparse.ArgumentParser:
     p.add_argument("--num-envs", type=int, default=None, help="parallel envs (default as trained)")
     p.add_argument("--deterministic", action="store_true", help="greedy actions")
     p.add_argument("--device", default="cpu", help="cpu (default) or cuda")
+    p.add_argument("--sample-at-eval", action="store_true",
+                   help="LOTUS variants: sample the task representation (default: its mean)")
     p.add_argument("--json", dest="json_path", default=None,
                    help="where to write the result (default <run_dir>/eval-<tasks>-s<seed>.json)")
     p.add_argument("--record", default=None, metavar="OUT.gif",
@@ -81,7 +86,8 @@ def eval_main(argv: Sequence[str]) -> int:
     args = _eval_parser().parse_args(list(argv))
     if args.episodes <= 0:
         raise ValueError(f"--episodes: expected a positive integer, got {args.episodes}")
-    trained = load(args.run_dir, device=args.device)
+    trained = load(args.run_dir, device=args.device,
+                   sample_at_eval=True if args.sample_at_eval else None)
     configure_torch(trained.config)
     result = trained.evaluate(tasks=args.tasks, episodes=args.episodes, seed=args.seed,
                               num_envs=args.num_envs, deterministic=args.deterministic)

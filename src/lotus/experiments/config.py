@@ -32,6 +32,8 @@ class EnvConfig:
 
 @dataclass
 class EncoderConfig:
+    # An encoder (lotus.encoders.available()) or an agent variant (lotus.representation.variants():
+    # lotus, tlpg, <encoder>+lotus, <encoder>+tlpg), which adds LOTUS's representation add-on.
     name: str = "rgtn"
     options: dict[str, Any] = field(default_factory=dict)  # passed to lotus.encoders.make
 
@@ -42,6 +44,32 @@ class AgentConfig:
     actor_hidden: list[int] = field(default_factory=lambda: [64, 64, 64])
     critic_hidden: list[int] = field(default_factory=lambda: [64, 64])
     task_grad: str = "rl"  # which losses reach the encoder: rl | none
+
+
+@dataclass
+class RepresentationSection:
+    """Overrides of the LOTUS add-on's settings (``lotus.representation.RepresentationConfig``),
+    applied when ``encoder.name`` is a variant with a representation (``lotus``, ``tlpg``,
+    ``rgcn+lotus`` ...). ``null`` (the default) keeps the variant's value; ``gamma`` defaults to
+    ``ppo.gamma``. The keys are RepresentationConfig's fields, checked by it."""
+
+    encoder_grad: str | None = None  # rl | tlpg | tlpg+bisim | all
+    tlpg_weight: float | None = None
+    bisim_weight: float | None = None
+    dynamics_weight: float | None = None
+    tlpg_signal: str | None = None  # reward | return | advantage
+    init_std: float | None = None
+    min_std: float | None = None
+    max_std: float | None = None
+    gamma: float | None = None
+    dynamics_hidden: list[int] | None = None
+    pairs: str | None = None  # permutation | all
+    bisim_latent: str | None = None  # sample | mean
+    sample_at_eval: bool | None = None
+
+    def given(self) -> dict[str, Any]:
+        """The keys that were set (not ``null``)."""
+        return {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
 
 
 @dataclass
@@ -56,6 +84,7 @@ class Config:
     env: EnvConfig = field(default_factory=EnvConfig)
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     agent: AgentConfig = field(default_factory=AgentConfig)
+    representation: RepresentationSection = field(default_factory=RepresentationSection)
     ppo: PPOConfig = field(default_factory=PPOConfig)
     log: LogConfig = field(default_factory=LogConfig)
     frames: int = 20_000_000
@@ -282,6 +311,9 @@ def validate(cfg: Config) -> Config:
         raise ConfigError(f"config key 'threads': expected 0 (auto) or more, got {cfg.threads}")
     if not (cfg.device == "cpu" or cfg.device.startswith("cuda")):
         raise ConfigError(f"config key 'device': expected cpu, cuda or cuda:N, got {cfg.device!r}")
+    from lotus.experiments.representation_hooks import resolve_variant
+
+    resolve_variant(cfg)  # encoder.name (a variant) and the representation section
     return cfg
 
 

@@ -23,6 +23,11 @@ COLUMNS = (
     "explained_variance",
 )
 
+# LOTUS's add-on (lotus.experiments.representation_hooks): weighted loss terms (rep_*), unweighted
+# losses (tlpg_loss, bisim_loss, dynamics_loss) and ϱ (task_std_*); TensorBoard group
+# "representation".
+REPRESENTATION_PREFIXES = ("rep_", "tlpg_", "bisim_", "dynamics_", "task_std_")
+
 
 class Logger:
     def __init__(
@@ -107,8 +112,12 @@ class Logger:
                 if key in ("update", "frames") or not isinstance(value, int | float):
                     continue
                 if not math.isnan(value):
-                    group = "charts" if key in ("return", "success_rate", "episode_length",
-                                                "fps") else "losses"
+                    if key in ("return", "success_rate", "episode_length", "fps"):
+                        group = "charts"
+                    elif key.startswith(REPRESENTATION_PREFIXES):
+                        group = "representation"
+                    else:
+                        group = "losses"
                     self.tb.add_scalar(f"{group}/{key}", value, step)
 
     def _start_csv(self, columns: list[str]) -> None:

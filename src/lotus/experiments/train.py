@@ -28,6 +28,7 @@ import torch
 from lotus.experiments import checkpoint as ckpt
 from lotus.experiments.config import Config, ConfigError, save, validate
 from lotus.experiments.logger import Logger, read_csv
+from lotus.experiments.representation_hooks import RepresentationHooks, hooks_of, resolve_variant
 from lotus.rl.agent import Agent
 from lotus.rl.ppo import PPO
 
@@ -140,15 +141,27 @@ def agent_spec(env) -> dict[str, Any]:
 
 
 def build_agent(cfg: Config, spec: dict[str, Any], device: torch.device) -> Agent:
+    """The agent of ``cfg``; for a variant with a representation (``lotus``, ``tlpg``,
+    ``rgcn+lotus`` ...) with LOTUS's add-on attached (``representation_hooks``). The add-on is
+    built after the agent, so the agent's initial weights are those of the plain encoder's run."""
     from lotus import encoders
     from lotus.ltl.vocabulary import Vocabulary
 
+    encoder_name, rcfg = resolve_variant(cfg)
     vocab = Vocabulary(spec["propositions"])
-    encoder = encoders.make(cfg.encoder.name, vocab, **cfg.encoder.options)
+    encoder = encoders.make(encoder_name, vocab, **cfg.encoder.options)
     agent = Agent(spec["obs_shape"], spec["action_space"], encoder, obs_net=cfg.agent.obs_net,
                   actor_hidden=cfg.agent.actor_hidden, critic_hidden=cfg.agent.critic_hidden,
-                  task_grad=cfg.agent.task_grad)
-    return agent.to(device)
+                  task_grad=cfg.agent.task_grad).to(device)
+    if rcfg is not None:
+        RepresentationHooks.build(agent, rcfg, cfg.seed)
+    return agent
+
+
+def _generators(ppo: PPO) -> dict[str, torch.Generator]:
+    """The run's own generators besides the global RNGs (minibatch shuffling is saved apart)."""
+    hooks = hooks_of(ppo.agent)
+    return hooks.generators() if hooks is not None else {}
 
 
 # --------------------------------------------------------------------------- checkpoints
@@ -161,7 +174,7 @@ def checkpoint_state(cfg: Config, ppo: PPO, spec: dict[str, Any], logger: Logger
         "agent_spec": spec,
         "model": ppo.agent.state_dict(),
         "optimizer": ppo.optimizer.state_dict(),
-        "rng": ckpt.rng_state(),
+        "rng": ckpt.rng_state(_generators(ppo)),
         "shuffle_rng": ppo.shuffle_rng.get_state(),
         "env": ckpt.env_state(ppo.env),
         "obs": ckpt.obs_to_portable(ppo.obs),
@@ -180,7 +193,8 @@ def restore(ppo: PPO, state: dict[str, Any]) -> None:
     ppo.obs = ckpt.obs_from_portable(state["obs"])
     ppo.global_step = int(state["global_step"])
     ppo.updates = int(state["updates"])
-    ckpt.set_rng_state(state["rng"])  # last: building the objects above used the RNGs
+    # Last: building the objects above used the RNGs.
+    ckpt.set_rng_state(state["rng"], _generators(ppo))
 
 
 def _check_resume_config(saved: Config, given: Config) -> Config:
@@ -223,6 +237,9 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> R
     spec = agent_spec(env)
     agent = build_agent(cfg, spec, device)
     ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed)
+    hooks = hooks_of(agent)
+    if hooks is not None:  # LOTUS's add-on: batch and loss hooks, clip groups
+        hooks.install(ppo)
     elapsed = 0.0
     if state is not None:
         restore(ppo, state)
@@ -247,6 +264,8 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> R
             start = time.perf_counter()
             episodes = ppo.collect()
             stats = ppo.update()
+            if hooks is not None:
+                stats.update(hooks.pop_stats())
             took = time.perf_counter() - start
             elapsed += took
             logger.add_episodes(episodes)

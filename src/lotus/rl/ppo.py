@@ -293,6 +293,8 @@ class PPO:
                 self.optimizer.step()
 
                 terms["grad_norm"] = norms[0]
+                for k, norm in enumerate(norms[1:], 1):  # further clip groups, by position
+                    terms[f"grad_norm_{k}"] = norm
                 for name, term in terms.items():
                     sums[name] = sums.get(name, 0.0) + float(term.detach())
                 count += 1
