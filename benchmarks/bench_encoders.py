@@ -7,8 +7,10 @@ The batch holds ``--batch`` formula ids drawn from ``--distinct`` LetterWorld ta
 Eventually_1_5_1_4, half Until_1_3_1_2), as a batch of env steps or a PPO minibatch would. Columns:
 ``no-grad`` = encode_ids under torch.no_grad (rollouts), ``fwd+bwd`` = encode_ids + backward of a
 scalar (PPO updates), in milliseconds per call: the median and the minimum of ``--repeats`` (on a
-shared machine the minimum is the better estimate of the cost itself). One torch thread by
-default, as a rollout worker would use, and because thread contention makes timings noisy.
+shared machine the minimum is the better estimate of the cost itself). ``nodes``: the graph nodes
+a graph encoder is fed, the DAG of distinct sub-formulas where its root states are subtree-local
+(``TaskEncoder.uses_dag``), else the disjoint union of trees. One torch thread by default, as a
+rollout worker would use, and because thread contention makes timings noisy.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 import torch
 
 import lotus.encoders as encoders
+from lotus.ltl.graph import batch_dag, batch_graphs, distinct_formulas
 from lotus.ltl.samplers import make_sampler
 from lotus.ltl.vocabulary import Vocabulary
 
@@ -73,14 +76,18 @@ def main() -> None:
     device = torch.device(args.device)
     vocab = Vocabulary(LETTERS)
     ids = task_ids(args.batch, args.distinct, args.seed)
-    print(f"batch {args.batch} ids, {len(np.unique(ids))} distinct tasks, device {device}, "
+    distinct = distinct_formulas(ids)[0]
+    print(f"batch {args.batch} ids, {len(distinct)} distinct tasks "
+          f"({batch_graphs(distinct, vocab).num_nodes} tree nodes, "
+          f"{batch_dag(distinct, vocab).num_nodes} DAG nodes), device {device}, "
           f"torch threads {torch.get_num_threads()}")
-    print(f"{'encoder':<12}{'params':>9}{'dim':>5}  {'no-grad ms (median/min)':>24}"
+    print(f"{'encoder':<12}{'params':>9}{'dim':>5}{'nodes':>7}  {'no-grad ms (median/min)':>24}"
           f"  {'fwd+bwd ms (median/min)':>24}")
     for name in args.encoders:
         torch.manual_seed(args.seed)
         enc = encoders.make(name, vocab).to(device)
         n_params = sum(p.numel() for p in enc.parameters() if p.requires_grad)
+        nodes = enc.prepare(distinct).num_nodes if enc.input_kind == "graph" else "-"
 
         def rollout(enc=enc):
             with torch.no_grad():
@@ -94,7 +101,7 @@ def main() -> None:
 
         no_grad = time_call(rollout, device, args.repeats)
         with_grad = time_call(update, device, args.repeats)
-        print(f"{name:<12}{n_params:>9}{enc.output_dim:>5}"
+        print(f"{name:<12}{n_params:>9}{enc.output_dim:>5}{nodes:>7}"
               f"  {no_grad[0]:>15.2f} / {no_grad[1]:>6.2f}"
               f"  {with_grad[0]:>15.2f} / {with_grad[1]:>6.2f}")
 

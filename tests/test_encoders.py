@@ -13,7 +13,7 @@ from lotus.encoders.attention import (
     SequenceAttention,
     complete_graph_edges,
 )
-from lotus.encoders.base import GraphInputs
+from lotus.encoders.base import GraphInputs, dag_inputs, graph_inputs, graph_readout
 from lotus.ltl import FALSE, TRUE, formula_by_id, parse
 from lotus.ltl.graph import EDGE_LEFT, EDGE_SELF, EDGE_UNARY, NUM_EDGE_TYPES
 from lotus.ltl.samplers import make_sampler
@@ -82,7 +82,7 @@ def test_unknown_option_is_named_with_the_valid_options() -> None:
     ({"mha": "global"}, "mha: expected one of"),
     ({"fusion": "mul"}, "fusion: expected one of"),
     ({"readout": "max"}, "readout: expected one of"),
-    ({"mra_group": "edge"}, r"mra_group: expected one of \['type', 'target-type', 'target'\]"),
+    ({"mra_group": "edge"}, r"mra_group: expected one of \['target', 'type', 'target-type'\]"),
     ({"num_layers": 0}, "num_layers: expected a positive integer"),
     ({"heads": 5}, "heads: 5 does not divide hidden_dim 32"),
     ({"mra": "none", "mha": "none"}, "cannot both be 'none'"),
@@ -210,7 +210,7 @@ ABLATIONS = [
     {"mra": "none"}, {"mra": "shared"}, {"mra": "fixed"},
     {"mha": "none"}, {"mha": "standard"}, {"mha": "all"},
     {"fusion": "add"}, {"fusion": "weighted"}, {"residual": False},
-    {"mra_group": "target-type"}, {"mra_group": "target"},
+    {"mra_group": "target-type"}, {"mra_group": "type"},
 ]
 
 
@@ -278,7 +278,7 @@ def _dag_inputs() -> GraphInputs:
                        roots=torch.tensor([0, 5]))
 
 
-MRA_GROUP_NAMES = ["type", "target-type", "target"]
+MRA_GROUP_NAMES = ["target", "type", "target-type"]
 
 
 def _check_type_attention(mra: MultiRelationAttention, inputs: GraphInputs) -> None:
@@ -325,8 +325,9 @@ def test_rgtn_type_attention_matches_a_per_graph_per_type_loop(graph: str) -> No
     """The vectorised (graph, type) attention == softmax(Q_r K_r^T / sqrt(d)) V_r computed graph
     by graph and type by type, each edge's row summed into its target; gradients too."""
     torch.manual_seed(0)
-    inputs = _dag_inputs() if graph == "dag" else _make("rgtn").prepare(FORMULAS, "cpu")
-    mra = MultiRelationAttention(16, NUM_EDGE_TYPES)
+    inputs = (_dag_inputs() if graph == "dag"
+              else _make("rgtn", mra_group="type").prepare(FORMULAS, "cpu"))
+    mra = MultiRelationAttention(16, NUM_EDGE_TYPES, group="type")
     x = torch.randn(inputs.num_nodes, 16, requires_grad=True)
     out = mra(x, inputs.edge_index, inputs.edge_type, inputs.node_graph)
     w_q, w_k, w_v = mra.weight.view(3, NUM_EDGE_TYPES, 16, 16).unbind(0)
@@ -351,10 +352,10 @@ def test_rgtn_type_attention_matches_a_per_graph_per_type_loop(graph: str) -> No
 
 
 def test_rgtn_type_attention_stays_inside_each_graph() -> None:
-    """A formula encodes the same alone as inside a batch of other formulas (with the default
-    ``"type"`` grouping the self-loop group of a graph is all of its nodes: any leak across graphs
-    would show), and its gradient is the same."""
-    enc = _make("rgtn")
+    """A formula encodes the same alone as inside a batch of other formulas (with the ``"type"``
+    grouping the self-loop group of a graph is all of its nodes: any leak across graphs would
+    show), and its gradient is the same."""
+    enc = _make("rgtn", mra_group="type")
     target = parse("F (a & F b)")
     others = [f for f in FORMULAS if f != target]
     alone = enc.encode([target])
@@ -369,9 +370,10 @@ def test_rgtn_type_attention_stays_inside_each_graph() -> None:
 @pytest.mark.parametrize("group", MRA_GROUP_NAMES)
 def test_rgtn_mra_query_key_gradients_on_trees(group: str) -> None:
     """Per-(target, type) softmax over formula trees sees one edge per group, so W_Q and W_K of
-    MRA get exactly zero gradient (the attention is constant 1); the paper's per-(graph, type)
-    attention (the default) and the per-target grouping train them."""
-    enc = _make("rgtn") if group == "type" else _make("rgtn", mra_group=group)
+    MRA get exactly zero gradient (the attention is constant 1); the per-target grouping (the
+    default, on the lean path over the DAG) and the paper's per-(graph, type) attention train
+    every type's W_Q^r and W_K^r."""
+    enc = _make("rgtn", mra_group=group)
     enc.encode_ids(_batch()).square().sum().backward()
     for layer in enc.layers:
         mra = layer.mra
@@ -418,3 +420,103 @@ def test_mha_all_ignores_node_order_standard_does_not() -> None:
         standard = SequenceAttention(32, 4)
         out = standard(x, node_graph)
         assert not torch.allclose(standard(x[perm], node_graph), out[perm], atol=1e-4)
+
+
+# --------------------------------------------------------------------------- DAG + lean layers
+
+
+def _outputs_and_grads(enc: encoders.TaskEncoder, inputs: GraphInputs, weights: torch.Tensor
+                       ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+    enc.zero_grad(set_to_none=True)
+    out = enc(inputs)
+    (out * weights).sum().backward()
+    return out.detach(), {n: p.grad.clone() for n, p in enc.named_parameters()
+                          if p.grad is not None}
+
+
+def _assert_same(got: tuple, want: tuple) -> None:
+    (out, grads), (ref_out, ref_grads) = got, want
+    torch.testing.assert_close(out, ref_out, atol=1e-5, rtol=1e-4)
+    assert set(grads) == set(ref_grads)
+    for name, grad in ref_grads.items():
+        scale = float(grad.abs().max()) + 1e-12  # relative to the tensor's largest entry
+        torch.testing.assert_close(grads[name] / scale, grad / scale, atol=1e-5, rtol=0,
+                                   msg=name)
+
+
+LEAN_CONFIGS = [
+    ("rgtn", {}), ("rgtn", {"mra_group": "target-type"}), ("rgtn", {"mra": "shared"}),
+    ("rgtn", {"mra": "fixed"}), ("rgtn", {"mra": "none"}), ("rgtn", {"mha": "none"}),
+    ("rgtn", {"mha": "none", "mra_group": "target-type"}), ("rgtn", {"fusion": "add"}),
+    ("rgtn", {"fusion": "weighted"}), ("rgtn", {"residual": False}),
+    ("rgtn", {"heads": 2, "hidden_dim": 16, "num_layers": 2}),
+    ("rgcn", {}), ("gat", {}), ("gat", {"edge_types": False}),
+]
+
+
+@pytest.mark.parametrize(("name", "opts"), LEAN_CONFIGS,
+                         ids=[f"{n}-" + "-".join(f"{k}={v}" for k, v in o.items())
+                              for n, o in LEAN_CONFIGS])
+def test_lean_layers_on_the_dag_equal_the_pyg_reference_on_trees(name: str, opts: dict) -> None:
+    """The dense-slot layers on the DAG of distinct sub-formulas (the default path) give the
+    outputs AND parameter gradients of the PyG reference layers on the disjoint union of trees,
+    with the same weights."""
+    enc = _make(name, **opts)
+    assert enc.uses_dag and enc.lean
+    formulas = list(dict.fromkeys(formula_by_id(int(i)) for i in _batch(size=60)))
+    weights = torch.randn(len(formulas), enc.output_dim, generator=torch.Generator().manual_seed(5))
+    fast = _outputs_and_grads(enc, enc.prepare(formulas, "cpu"), weights)
+    enc.lean = False
+    reference = _outputs_and_grads(enc, graph_inputs(formulas, VOCAB, "cpu"), weights)
+    _assert_same(fast, reference)
+    # The lean layers on trees, and the reference layers on the DAG, agree as well.
+    _assert_same(_outputs_and_grads(enc, dag_inputs(formulas, VOCAB, "cpu"), weights), reference)
+    enc.lean = True
+    _assert_same(_outputs_and_grads(enc, graph_inputs(formulas, VOCAB, "cpu"), weights), reference)
+
+
+def test_hgt_on_the_dag_equals_hgt_on_trees() -> None:
+    enc = _make("hgt")
+    assert enc.uses_dag
+    formulas = list(dict.fromkeys(formula_by_id(int(i)) for i in _batch(size=60)))
+    weights = torch.randn(len(formulas), enc.output_dim, generator=torch.Generator().manual_seed(5))
+    _assert_same(_outputs_and_grads(enc, dag_inputs(formulas, VOCAB, "cpu"), weights),
+                 _outputs_and_grads(enc, graph_inputs(formulas, VOCAB, "cpu"), weights))
+
+
+@pytest.mark.parametrize(("name", "opts", "dag"), [
+    ("rgtn", {}, True), ("rgtn", {"mra_group": "target-type"}, True),
+    ("rgtn", {"mra": "none"}, True), ("rgtn", {"mra": "none", "mra_group": "type"}, True),
+    ("rgtn", {"mra_group": "type"}, False), ("rgtn", {"mha": "all"}, False),
+    ("rgtn", {"mha": "standard"}, False), ("rgtn", {"readout": "mean"}, False),
+    ("rgcn", {}, True), ("rgcn", {"readout": "mean"}, False), ("gat", {}, True),
+    ("hgt", {}, True), ("hgt", {"readout": "mean"}, False), ("lstm", {}, False),
+    ("transformer", {}, False),
+])
+def test_only_subtree_local_encoders_use_the_dag(name: str, opts: dict, dag: bool) -> None:
+    enc = _make(name, **opts)
+    assert enc.uses_dag == dag
+    if enc.input_kind == "graph":
+        inputs = enc.prepare(FORMULAS[:5], "cpu")
+        assert inputs.is_dag == dag and inputs.children is not None
+
+
+def test_rgtn_keeping_attention_uses_the_reference_layers() -> None:
+    """Attention weights for inspection come from the PyG layers (the lean path has none), with
+    the same outputs."""
+    enc = _make("rgtn")
+    inputs = enc.prepare(FORMULAS, "cpu")
+    with torch.no_grad():
+        fast = enc(inputs)
+        enc.keep_attention(True)
+        kept = enc(inputs)
+    assert enc.layers[0].mra.last_attention is not None
+    assert enc.layers[0].mha.last_attention.shape == (inputs.edge_type.shape[0], 4)
+    torch.testing.assert_close(kept, fast, atol=1e-5, rtol=1e-4)
+
+
+def test_mean_readout_refuses_the_dag() -> None:
+    enc = _make("rgtn")
+    with pytest.raises(ValueError, match="mean read-out needs the tree batch"):
+        graph_readout(torch.zeros(3, 2), dag_inputs(FORMULAS[:2], VOCAB), "mean")
+    assert enc(dag_inputs(FORMULAS[:2], VOCAB)).shape == (2, 32)

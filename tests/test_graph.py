@@ -13,6 +13,7 @@ from lotus.ltl.graph import (
     EDGE_RIGHT,
     EDGE_SELF,
     EDGE_UNARY,
+    batch_dag,
     batch_graphs,
     batch_tokens,
     to_graph,
@@ -234,3 +235,140 @@ def test_graph_cache_is_bounded(monkeypatch):
 def test_vocabulary_for_formulas_sorts_propositions():
     vocab = Vocabulary.for_formulas([parse("F (c & F a)"), parse("!b U a")])
     assert vocab.propositions == ("a", "b", "c") and len(vocab) == 13
+
+
+# --------------------------------------------------------------------------- DAG batches
+
+
+def _tree_from_dag(dag, node: int) -> tuple[list[int], list[tuple[int, int, int]]]:
+    """The prefix-order tree (tokens, (child, parent, type) edges) under ``node`` of a DAG,
+    numbered as ``to_graph`` numbers it."""
+    tokens: list[int] = []
+    edges: list[tuple[int, int, int]] = []
+
+    def walk(v: int, parent: int, edge: int) -> None:
+        me = len(tokens)
+        tokens.append(int(dag.node_tokens[v]))
+        if parent >= 0:
+            edges.append((me, parent, edge))
+        for t in (U, L, R):
+            child = int(dag.children[v, t])
+            if child >= 0:
+                walk(child, me, t)
+
+    walk(node, -1, -1)
+    return tokens, edges
+
+
+def _distinct_subformulas(formulas) -> set:
+    """Every binarised sub-formula, keyed as a node of the DAG is (n-ary tails by (op, args))."""
+    seen: set = set()
+
+    def walk(key, op, args) -> None:
+        if key in seen:
+            return
+        seen.add(key)
+        if op in ("and", "or", "until"):
+            walk(args[0], args[0].op, args[0].args)
+            if len(args) > 2:
+                walk((op, args[1:]), op, args[1:])
+            else:
+                walk(args[1], args[1].op, args[1].args)
+        elif args:
+            walk(args[0], args[0].op, args[0].args)
+
+    for f in formulas:
+        walk(f, f.op, f.args)
+    return seen
+
+
+def test_batch_dag_holds_each_distinct_subformula_once_and_rebuilds_every_tree(vocab):
+    pool = _formulas()
+    rng = np.random.default_rng(0)
+    formulas = [pool[i] for i in rng.integers(0, len(pool), size=300)]
+    dag = batch_dag(formulas, vocab)
+    trees = batch_graphs(formulas, vocab)
+
+    assert dag.distinct == trees.distinct and np.array_equal(dag.inverse, trees.inverse)
+    assert dag.num_nodes == len(_distinct_subformulas(dag.distinct)) < trees.num_nodes
+    for d, f in enumerate(dag.distinct):
+        tokens, edges = _tree_from_dag(dag, int(dag.roots[d]))
+        expected = to_graph(f, vocab)
+        assert tokens == expected.node_tokens.tolist()
+        tree_edges = edge_set(expected) - {(i, i, S) for i in range(expected.num_nodes)}
+        assert set(edges) == tree_edges
+
+    # The edge list is the children table plus one self-loop per node, each edge once.
+    src, dst = dag.edge_index
+    loops = dag.edge_type == S
+    assert np.array_equal(src[loops], dst[loops])
+    assert sorted(src[loops]) == list(range(dag.num_nodes))
+    tree = ~loops
+    assert np.array_equal(dag.children[dst[tree], dag.edge_type[tree]], src[tree])
+    assert tree.sum() == (dag.children >= 0).sum()
+    triples = set(zip(src.tolist(), dst.tolist(), dag.edge_type.tolist(), strict=True))
+    assert len(triples) == len(src)
+    for array in (dag.node_tokens, dag.children, dag.edge_index, dag.edge_type, dag.roots):
+        assert array.dtype == np.int64 and array.flags.c_contiguous
+
+
+def test_batch_dag_shares_subformulas_across_formulas(vocab):
+    f, g = parse("F (a & F b)"), parse("F b")  # g is a sub-formula of f
+    dag = batch_dag([f, g], vocab)
+    assert dag.num_nodes == 5  # F (a & F b), a & F b, a, F b, b
+    assert batch_dag([g, f], vocab).num_nodes == 5
+    assert dag.children[dag.roots[0], U] >= 0
+    # n-ary tails are nodes too, and shared: both hold the tail and(c, d).
+    dag = batch_dag([parse("a & c & d"), parse("b & c & d")], vocab)
+    assert dag.num_nodes == 2 + 1 + 4  # two roots, one tail and(c, d), a b c d
+    assert names(vocab, dag.node_tokens).count("and") == 3
+
+
+def test_batch_dag_accepts_ids_and_nothing(vocab):
+    pool = _formulas()
+    formulas = [pool[i] for i in (3, 1, 3, 0)]
+    by_id = batch_dag(np.array([f.id for f in formulas]), vocab)
+    by_formula = batch_dag(formulas, vocab)
+    assert by_id.distinct == by_formula.distinct and by_id.inverse.tolist() == [0, 1, 0, 2]
+    assert np.array_equal(by_id.node_tokens, by_formula.node_tokens)
+    empty = batch_dag([], vocab)
+    assert empty.num_nodes == 0 and empty.children.shape == (0, 3)
+    assert empty.edge_index.shape == (2, 0) and empty.roots.shape == (0,)
+
+
+def test_batch_dag_registry_starts_afresh_when_full(monkeypatch, vocab):
+    import lotus.ltl.graph as graph_module
+
+    monkeypatch.setattr(graph_module, "DAG_REGISTRY_SIZE", 3)
+    pool = _formulas()
+    first = batch_dag(pool[:4], vocab)
+    again = batch_dag(pool[:4], vocab)  # past the bound: a new registry, the same batch
+    assert np.array_equal(np.sort(first.node_tokens), np.sort(again.node_tokens))
+    for d in range(4):
+        assert (_tree_from_dag(first, int(first.roots[d]))
+                == _tree_from_dag(again, int(again.roots[d])))
+
+
+def test_batch_dag_names_an_unknown_proposition():
+    with pytest.raises(UnknownTokenError, match=r"'z'.*F \(a & F z\)"):
+        batch_dag([parse("F (a & F z)")], Vocabulary(["a", "b"]))
+
+
+def test_batch_dag_numbering_depends_on_the_batch_alone(monkeypatch):
+    """Node numbers follow first appearance in prefix order, whatever the process registered
+    before (a checkpoint resumed in a new process must batch exactly as the first process)."""
+    import lotus.ltl.graph as graph_module
+
+    pool = _formulas()
+    batch = pool[5:12]
+    monkeypatch.setattr(graph_module, "_DAG_REGISTRIES", {})
+    fresh = batch_dag(batch, Vocabulary(LETTERS))
+    monkeypatch.setattr(graph_module, "_DAG_REGISTRIES", {})
+    vocab = Vocabulary(LETTERS)
+    batch_dag(pool[::-1], vocab)  # other formulas first: other gids
+    later = batch_dag(batch, vocab)
+    for name in ("node_tokens", "children", "edge_index", "edge_type", "roots"):
+        assert np.array_equal(getattr(fresh, name), getattr(later, name)), name
+    assert fresh.roots[0] == 0
+    first = to_graph(batch[0], vocab)
+    assert np.array_equal(fresh.node_tokens[:3], first.node_tokens[:3])  # the first formula's

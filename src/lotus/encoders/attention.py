@@ -19,7 +19,7 @@ from torch_geometric.nn import MessagePassing
 from torch_geometric.utils import softmax, to_dense_batch
 
 MRA_PARAMS = ("typed", "shared", "fixed")
-MRA_GROUPS = ("type", "target-type", "target")
+MRA_GROUPS = ("target", "type", "target-type")
 
 
 class TypeGroups(NamedTuple):
@@ -70,19 +70,22 @@ class MultiRelationAttention(MessagePassing):
     messages, each node summing the per-edge messages of its incoming edges. ``group`` picks
     which edges one softmax runs over:
 
-    * ``"type"`` (default): the paper's literal ``F_r = softmax(Q_r K_r^T / sqrt(d)) V_r`` with
+    * ``"target"`` (default): one edge-wise softmax (``torch_geometric.utils.softmax``) over all
+      of v's incoming edges (RGAT's "across-relation" attention): a node weighs its children and
+      itself with type-specific queries/keys/values. Real attention on formula trees, at the cost
+      of a message-passing layer, and subtree-local (a node's state depends on its subtree
+      only), so RGTN can run it on the DAG of distinct sub-formulas (``lotus.encoders.rgtn``).
+    * ``"type"``: the paper's literal ``F_r = softmax(Q_r K_r^T / sqrt(d)) V_r`` with
       ``Q_r, K_r, V_r`` in ``R^{|E_r| x d}``: within each graph, the edges of type ``r`` attend to
       each other, ``F_r[e] = sum_{e'} softmax_{e'}(q_e . k_{e'} / sqrt(d)) v_{e'}`` over the edges
       ``e'`` of type r IN THE SAME GRAPH (never across the graphs of a batch); ``m_rel`` puts
-      ``F_r[e]`` back at edge e's row, and node v receives the sum over its incoming edges. It is
-      the default because it is the paper's form and the only grouping that attends on formula
-      trees: e.g. a parent weighs the left children of every binary node of its formula, and
-      via the self-loops every node attends over all nodes of its formula.
+      ``F_r[e]`` back at edge e's row, and node v receives the sum over its incoming edges: e.g. a
+      parent weighs the left children of every binary node of its formula, and via the
+      self-loops every node attends over all nodes of its formula. Graph-wide: RGTN runs it on
+      the tree batch with these PyG layers (no DAG, no lean path).
     * ``"target-type"``: a softmax over target ``v``'s incoming edges of type r. On formula TREES
       every such group holds exactly one edge, so alpha == 1 and W_Q, W_K get no gradient: MRA
       is then the typed message ``sum_r W_V^r h_child``.
-    * ``"target"``: over all of v's incoming edges (RGAT's "across-relation" attention): a node
-      weighs its children and itself with type-specific queries/keys.
 
     ``params``: ``"typed"`` (one learnable W_{Q,K,V}^r per type, the paper's MRA), ``"shared"``
     (one W_{Q,K,V} for all types: RGTN_msg), ``"fixed"`` (per-type but frozen at their random
@@ -95,7 +98,7 @@ class MultiRelationAttention(MessagePassing):
     """
 
     def __init__(self, channels: int, num_relations: int, params: str = "typed",
-                 group: str = "type") -> None:
+                 group: str = "target") -> None:
         super().__init__(aggr="add", node_dim=0)
         if params not in MRA_PARAMS:
             raise ValueError(f"mra: expected one of {list(MRA_PARAMS)}, got {params!r}")

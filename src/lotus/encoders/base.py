@@ -3,6 +3,11 @@
 An encoder turns a list of DISTINCT formulas into ``Tensor[D, output_dim]``. ``encode_ids`` is the
 hot path (every env step and every PPO minibatch): formula ids -> distinct formulas -> one
 ``prepare`` + ``forward`` -> gather with the inverse index, so repeated tasks cost nothing extra.
+
+Graph encoders whose computation is subtree-local (messages child -> parent, softmaxes over a
+node's incoming edges, a root read-out) set ``uses_dag``: ``prepare`` then gives the DAG of the
+batch's distinct sub-formulas (``lotus.ltl.graph.batch_dag``), which has the same root states as
+the disjoint union of trees and about a quarter of its nodes on a PPO minibatch.
 """
 
 from __future__ import annotations
@@ -17,7 +22,14 @@ import torch
 from torch import Tensor, nn
 
 from lotus.ltl.formula import Formula
-from lotus.ltl.graph import NUM_EDGE_TYPES, batch_graphs, batch_tokens, distinct_formulas
+from lotus.ltl.graph import (
+    EDGE_SELF,
+    NUM_EDGE_TYPES,
+    batch_dag,
+    batch_graphs,
+    batch_tokens,
+    distinct_formulas,
+)
 from lotus.ltl.vocabulary import Vocabulary
 
 INPUT_KINDS = ("graph", "tokens", "none")
@@ -26,20 +38,29 @@ READOUTS = ("root", "mean")
 
 @dataclass(frozen=True)
 class GraphInputs:
-    """A disjoint union of formula graphs, as torch tensors (PyG's ``x``/``edge_index`` naming).
+    """Formula graphs as torch tensors (PyG's ``x``/``edge_index`` naming): a disjoint union of
+    trees, or (``node_graph is None``) the DAG of their distinct sub-formulas (``dag_inputs``).
 
-    Nodes of one graph are contiguous and in prefix order (root first), so ``node_graph`` is sorted.
+    In a union of trees the nodes of one graph are contiguous and in prefix order (root first), so
+    ``node_graph`` is sorted. ``children[v, t]``: v's child under edge type ``t`` < 3 (-1: none),
+    the same tree edges as ``edge_index`` as a table; None for hand-built graphs, whose nodes may
+    have several incoming edges of one type.
     """
 
     x: Tensor  # int64[N] vocabulary ids
     edge_index: Tensor  # int64[2, E], row 0 = source (child), row 1 = target (parent)
     edge_type: Tensor  # int64[E], lotus.ltl.graph.EDGE_*
-    node_graph: Tensor  # int64[N], graph index of each node
+    node_graph: Tensor | None  # int64[N], graph index of each node; None in a DAG
     roots: Tensor  # int64[D], node index of each graph's root
+    children: Tensor | None = None  # int64[N, 3]
 
     @property
     def num_graphs(self) -> int:
         return int(self.roots.shape[0])
+
+    @property
+    def is_dag(self) -> bool:
+        return self.node_graph is None
 
     @property
     def num_nodes(self) -> int:
@@ -69,12 +90,33 @@ def graph_inputs(formulas: Sequence[Formula], vocab: Vocabulary,
     batch = batch_graphs(formulas, vocab)
     if len(batch.distinct) != len(formulas):
         raise ValueError("prepare() expects distinct formulas; use encode_ids for raw batches")
+    children = np.full((batch.num_nodes, 3), -1, dtype=np.int64)
+    tree = batch.edge_type != EDGE_SELF
+    children[batch.edge_index[1, tree], batch.edge_type[tree]] = batch.edge_index[0, tree]
     return GraphInputs(
         x=_tensor(batch.node_tokens, device),
         edge_index=_tensor(batch.edge_index, device),
         edge_type=_tensor(batch.edge_type, device),
         node_graph=_tensor(batch.node_graph, device),
         roots=_tensor(batch.roots, device),
+        children=_tensor(children, device),
+    )
+
+
+def dag_inputs(formulas: Sequence[Formula], vocab: Vocabulary,
+               device: torch.device | str | None = None) -> GraphInputs:
+    """The DAG of the distinct sub-formulas of ``formulas`` (expected distinct) as tensors; roots
+    in the order of ``formulas``. Only for encoders whose root states are subtree-local."""
+    batch = batch_dag(formulas, vocab)
+    if len(batch.distinct) != len(formulas):
+        raise ValueError("prepare() expects distinct formulas; use encode_ids for raw batches")
+    return GraphInputs(
+        x=_tensor(batch.node_tokens, device),
+        edge_index=_tensor(batch.edge_index, device),
+        edge_type=_tensor(batch.edge_type, device),
+        node_graph=None,
+        roots=_tensor(batch.roots, device),
+        children=_tensor(batch.children, device),
     )
 
 
@@ -91,6 +133,8 @@ def graph_readout(h: Tensor, graph: GraphInputs, how: str) -> Tensor:
     """One vector per graph: the root node's state, or the mean over the graph's nodes."""
     if how == "root":
         return h[graph.roots]
+    if graph.node_graph is None:
+        raise ValueError("a mean read-out needs the tree batch (graph_inputs), not the DAG")
     counts = torch.bincount(graph.node_graph, minlength=graph.num_graphs).clamp_min(1)
     total = h.new_zeros(graph.num_graphs, h.shape[1]).index_add_(0, graph.node_graph, h)
     return total / counts.unsqueeze(1).to(h.dtype)
@@ -115,6 +159,8 @@ class TaskEncoder(nn.Module, ABC):
 
     input_kind: ClassVar[str] = "graph"
     num_edge_types: ClassVar[int] = NUM_EDGE_TYPES
+    # True where root states depend only on each root's subtree: prepare() then gives the DAG.
+    uses_dag: bool = False
 
     def __init__(self, vocab: Vocabulary, output_dim: int) -> None:
         super().__init__()
@@ -126,7 +172,8 @@ class TaskEncoder(nn.Module, ABC):
     def prepare(self, formulas: Sequence[Formula], device: torch.device | str | None = None) -> Any:
         """The network inputs for DISTINCT ``formulas`` on ``device``."""
         if self.input_kind == "graph":
-            return graph_inputs(formulas, self.vocab, device)
+            build = dag_inputs if self.uses_dag else graph_inputs
+            return build(formulas, self.vocab, device)
         if self.input_kind == "tokens":
             return token_inputs(formulas, self.vocab, device)
         raise NotImplementedError(f"{type(self).__name__} must implement prepare()")

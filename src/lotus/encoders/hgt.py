@@ -77,6 +77,11 @@ class HGT(TaskEncoder):
                                    for _ in range(num_layers))
         self.out = nn.Linear(hidden_dim, output_dim)
 
+    @property
+    def uses_dag(self) -> bool:  # type: ignore[override]
+        # HGTConv's softmax runs over a node's incoming edges: root states are subtree-local.
+        return self.readout_kind == "root"
+
     def forward(self, inputs: GraphInputs) -> Tensor:
         kind = self.token_kind[inputs.x]
         # Group nodes by kind once; `local` is each node's row inside its kind's tensor.

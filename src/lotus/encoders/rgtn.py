@@ -17,6 +17,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor, nn
 
+from lotus.encoders import rgtn_lean
 from lotus.encoders.attention import (
     MRA_GROUPS,
     MRA_PARAMS,
@@ -35,6 +36,7 @@ from lotus.encoders.base import (
     check_positive,
     graph_readout,
 )
+from lotus.encoders.slots import edge_slots
 from lotus.ltl.vocabulary import Vocabulary
 
 MRA_CHOICES = ("typed", "shared", "fixed", "none")
@@ -72,7 +74,7 @@ class RGTLayer(nn.Module):
 
     def __init__(self, channels: int, heads: int, num_relations: int, mra: str = "typed",
                  mha: str = "edge", fusion: str = "concat", residual: bool = True,
-                 mlp_ratio: int = 2, mra_group: str = "type") -> None:
+                 mlp_ratio: int = 2, mra_group: str = "target") -> None:
         super().__init__()
         if mra == "none" and mha == "none":
             raise ValueError("mra and mha cannot both be 'none': the layer would see no neighbours")
@@ -123,11 +125,20 @@ class RGTN(TaskEncoder):
 
     Ablations (LOTUS Tables VII-X): ``mra`` typed | shared (RGTN_msg) | fixed | none;
     ``mha`` edge | standard (RGTN_stand) | all (RGTN_all) | none; ``fusion`` concat | add |
-    weighted; ``residual=False``. ``readout`` root | mean. ``mra_group`` type | target-type |
-    target, the edges one MRA softmax runs over (see ``MultiRelationAttention``): ``type``, the
-    default, is the paper's ``|E_r| x |E_r|`` attention among a formula's edges of one type, and
-    the only one that attends on trees; per (target, type), the other reading, is over a single
-    edge on a tree (alpha == 1, so MRA's W_Q, W_K get no gradient); per target across types.
+    weighted; ``residual=False``. ``readout`` root | mean. ``mra_group`` target | type |
+    target-type, the edges one MRA softmax runs over (see ``MultiRelationAttention``):
+    ``target``, the default, is one edge-wise softmax over all incoming edges of a node (its
+    children and its self-loop) with per-type W_Q^r, W_K^r, W_V^r, real attention on trees at
+    the cost of a message-passing layer; ``type`` is the paper's literal ``|E_r| x |E_r|``
+    attention among all of a formula's edges of one type; ``target-type`` (per target and type)
+    is over a single edge on a tree (alpha == 1, so MRA's W_Q, W_K get no gradient).
+
+    Speed (the PPO hot path). Where every softmax runs over a node's incoming edges (``mra_group``
+    target | target-type, ``mha`` edge | none) and the read-out is the root, a root's state depends
+    on its subtree only, so ``prepare`` gives the DAG of the batch's distinct sub-formulas
+    (``uses_dag``, ``lotus.ltl.graph.batch_dag``), and the layers run as a few dense ops on edge
+    slots (``lotus.encoders.rgtn_lean``, same parameters, same function). ``lean = False`` runs
+    the PyG reference layers instead (``RGTLayer.forward``), as do the other configurations.
     """
 
     input_kind = "graph"
@@ -135,7 +146,7 @@ class RGTN(TaskEncoder):
     def __init__(self, vocab: Vocabulary, *, hidden_dim: int = 32, output_dim: int = 32,
                  num_layers: int = 6, heads: int = 4, mra: str = "typed", mha: str = "edge",
                  fusion: str = "concat", residual: bool = True, readout: str = "root",
-                 mlp_ratio: int = 2, mra_group: str = "type") -> None:
+                 mlp_ratio: int = 2, mra_group: str = "target") -> None:
         check_positive(hidden_dim=hidden_dim, output_dim=output_dim, num_layers=num_layers,
                        heads=heads, mlp_ratio=mlp_ratio)
         check_choice("mra", mra, MRA_CHOICES)
@@ -146,6 +157,9 @@ class RGTN(TaskEncoder):
         check_choice("mra_group", mra_group, MRA_GROUPS)
         super().__init__(vocab, output_dim)
         self.readout_kind, self.mha_kind = readout, mha
+        self.mra_kind, self.mra_group = mra, mra_group
+        # The dense-slot layers (rgtn_lean) where they apply; False forces the PyG reference.
+        self.lean = True
         self.type_groups = mra != "none" and mra_group == "type"
         self.embed = nn.Embedding(len(vocab), hidden_dim)
         self.layers = nn.ModuleList(
@@ -156,8 +170,22 @@ class RGTN(TaskEncoder):
         self.norm_out = nn.LayerNorm(hidden_dim)
         self.out = nn.Linear(hidden_dim, output_dim)
 
+    @property
+    def uses_dag(self) -> bool:  # type: ignore[override]
+        """Root states are subtree-local (see ``lotus.encoders.base``) unless an attention spans
+        a whole graph (MRA ``type``, MHA ``all``/``standard``) or the read-out is the mean."""
+        mra_local = self.mra_kind == "none" or self.mra_group != "type"
+        return self.readout_kind == "root" and self.mha_kind in ("edge", "none") and mra_local
+
     def forward(self, inputs: GraphInputs) -> Tensor:
         h = self.embed(inputs.x)
+        if (self.lean and inputs.children is not None
+                and all(rgtn_lean.supports(layer) for layer in self.layers)):
+            plan = rgtn_lean.lean_plan(self.layers[0], edge_slots(inputs.children, h.dtype))
+            weights = rgtn_lean.lean_weights(self.layers)
+            for layer, w in zip(self.layers, weights, strict=True):
+                h = rgtn_lean.lean_layer(layer, h, plan, w)
+            return self.out(graph_readout(self.norm_out(h), inputs, self.readout_kind))
         all_edges = complete_graph_edges(inputs.node_graph) if self.mha_kind == "all" else None
         groups = (type_groups(inputs.edge_type, inputs.node_graph[inputs.edge_index[1]],
                               self.num_edge_types) if self.type_groups else None)

@@ -16,8 +16,9 @@ it in as the integration plan of ``lotus.representation`` says:
 - ``install(ppo)``: the batch hook (the dynamics target ψ̂_{t+1} from the rollout's cached
   encodings), the loss hook (the weighted, routed TLPG / bisimulation / dynamics terms, named
   ``rep_tlpg`` ...), and the clip groups: when the RL loss does not reach the encoder, the encoder
-  and the representation are clipped apart from the heads (PPO logs ``grad_norm`` for the heads
-  and ``grad_norm_1`` for that group).
+  and ϱ are clipped apart from the heads, and the latent dynamics model always alone (PPO logs
+  ``grad_norm`` for the first group, ``grad_norm_1``, ``grad_norm_2`` for the next; see
+  ``clip_groups``).
 - Two CPU ``torch.Generator``s, seeded from the run's seed: ``rollout`` (ψ̂_π samples) and
   ``loss`` (bisimulation pairs and reparameterised samples). ``generators()`` names them for the
   checkpoint's RNG state, so a resumed run is bit-identical.
@@ -183,13 +184,23 @@ class RepresentationHooks:
 
 
 def clip_groups(agent: Agent, rep: TaskRepresentation) -> list[list[nn.Parameter]]:
-    """One group when the RL loss reaches the encoder; else ``[heads, encoder + representation]``
-    (the heads first, so PPO's ``grad_norm`` stays the heads' norm)."""
-    if "rl" in rep.routes:
-        return [list(agent.parameters())]
-    own = {id(p) for p in (*agent.encoder.parameters(), *rep.parameters())}
+    """Gradient-norm clip groups, the heads' first (so PPO's ``grad_norm`` stays theirs):
+
+    - ``[heads, encoder + ϱ, dynamics model]`` when the RL loss does not reach the encoder;
+    - ``[heads + encoder + ϱ, dynamics model]`` when it does (``rl``, ``all``).
+
+    The dynamics model is always clipped alone: its NLL gradient grows as its σ shrinks (a
+    trained LOTUS run measured ~430 against the encoder's ~0.8), and in a shared group it would
+    scale everyone else's step down by that much (results/lotus-vs-rgtn).
+    """
+    dynamics = {id(p) for p in rep.dynamics.parameters()}
     params = list(agent.parameters())
-    return [[p for p in params if id(p) not in own], [p for p in params if id(p) in own]]
+    last = [p for p in params if id(p) in dynamics]
+    rest = [p for p in params if id(p) not in dynamics]
+    if "rl" in rep.routes:
+        return [rest, last]
+    own = {id(p) for p in (*agent.encoder.parameters(), *rep.policy.parameters())}
+    return [[p for p in rest if id(p) not in own], [p for p in rest if id(p) in own], last]
 
 
 def hooks_of(agent: Agent) -> RepresentationHooks | None:

@@ -8,6 +8,12 @@ n-ary ``&``/``|`` are binarised right-nested: ``a & b & c`` is ``and(a, and(b, c
 Edge order inside one graph: the tree edges, in prefix order of their child, then the self-loops
 in node order. Token sequences are the node tokens of the same binarised tree, in the same order.
 
+``batch_dag`` is the shared form of a batch: one node per DISTINCT (binarised) sub-formula of all
+its formulas, edges from each distinct (child, parent, edge type), a self-loop per node. Formulas of
+a batch share most sub-formulas (a PPO minibatch: ~2,000 tree nodes, ~550 DAG nodes), and any
+computation that sends messages child -> parent and reads out at the root gives identical root
+states on the DAG, because a node's state then depends on its own subtree only.
+
 All arrays are int64 and C-contiguous so ``torch.from_numpy`` takes them without a copy. The
 per-formula arrays are cached and therefore read-only; the batched arrays are fresh and writable.
 """
@@ -68,6 +74,34 @@ class GraphBatch:
     edge_type: np.ndarray  # int64[E]
     node_graph: np.ndarray  # int64[N], distinct-graph index of each node
     roots: np.ndarray  # int64[D], global node index of each root
+    inverse: np.ndarray  # int64[B]
+    distinct: list[Formula]
+
+    @property
+    def num_graphs(self) -> int:
+        return len(self.distinct)
+
+    @property
+    def num_nodes(self) -> int:
+        return int(self.node_tokens.shape[0])
+
+
+@dataclass(frozen=True, eq=False, slots=True)
+class DagBatch:
+    """The distinct sub-formulas of a batch's distinct formulas as one DAG (see the module doc).
+
+    ``children[v, t]`` is node v's child under edge type ``t`` (``EDGE_UNARY``, ``EDGE_LEFT``,
+    ``EDGE_RIGHT``), -1 where it has none; ``edge_index``/``edge_type`` list the same edges (child
+    -> parent, then a self-loop per node). ``roots[d]`` is distinct formula d's node. Nodes are in
+    order of first appearance in the distinct formulas' prefix orders, a function of the batch
+    alone; ``inverse``/``distinct`` as in ``GraphBatch``.
+    """
+
+    node_tokens: np.ndarray  # int64[N]
+    children: np.ndarray  # int64[N, 3]
+    edge_index: np.ndarray  # int64[2, E]
+    edge_type: np.ndarray  # int64[E]
+    roots: np.ndarray  # int64[D]
     inverse: np.ndarray  # int64[B]
     distinct: list[Formula]
 
@@ -233,15 +267,172 @@ def batch_tokens(
     return TokenBatch(tokens, lengths, inverse, distinct)
 
 
+# --------------------------------------------------------------------------- DAG batches
+
+# Sub-formula nodes get ids in a per-vocabulary registry; past this many the registry starts afresh
+# (a new generation), so a long run on fresh tasks does not keep every sub-formula it ever saw.
+DAG_REGISTRY_SIZE: Final = 200_000
+
+
+class _DagRegistry:
+    """Global node ids ("gids") for binarised sub-formulas over one vocabulary.
+
+    A node is keyed by its interned formula, or, for the virtual tail ``op(args[1:])`` of an n-ary
+    junction, by ``(op, args[1:])``. Per gid: the token and the child gid under each edge type.
+    Per formula: the gids of its distinct sub-nodes in prefix order of first appearance (root
+    first), an order fixed by the formula alone, whatever the gids are.
+    """
+
+    __slots__ = ("children", "gid", "size", "subnodes", "tokens")
+
+    def __init__(self) -> None:
+        self.gid: dict[object, int] = {}
+        self.subnodes: dict[object, np.ndarray] = {}  # key -> int64 gids, root first
+        self.size = 0
+        self.tokens = np.zeros(1024, dtype=np.int64)
+        self.children = np.full((1024, 3), -1, dtype=np.int64)
+
+    def _new(self, key: object, token: int, children: tuple[int, int, int]) -> int:
+        g = self.size
+        if g == self.tokens.shape[0]:
+            self.tokens = np.concatenate([self.tokens, np.zeros_like(self.tokens)])
+            self.children = np.concatenate([self.children, np.full_like(self.children, -1)])
+        self.tokens[g] = token
+        self.children[g] = children
+        self.gid[key] = g
+        self.size = g + 1
+        return g
+
+    def add(self, formula: Formula, vocab: Vocabulary) -> tuple[int, np.ndarray]:
+        """``(root gid, sub-node gids)`` of ``formula``, registering what is new (once each)."""
+        found = self.subnodes.get(formula)
+        if found is not None:
+            return self.gid[formula], found
+        try:
+            return self._add(formula, formula.op, formula.args, formula.name, vocab)
+        except UnknownTokenError as err:
+            raise UnknownTokenError(
+                f"proposition {err.token!r} of formula {formula.text!r} is not in the vocabulary "
+                f"{vocab!r}", err.token,
+            ) from None
+
+    def _add(self, key: object, op: str, args: tuple[Formula, ...], name: str | None,
+             vocab: Vocabulary) -> tuple[int, np.ndarray]:
+        found = self.subnodes.get(key)
+        if found is not None:
+            return self.gid[key], found
+        children = [-1, -1, -1]
+        parts: list[np.ndarray] = []
+        if op == PROP:
+            token = vocab.index(name)  # type: ignore[arg-type]
+        else:
+            token = vocab.index(op)
+            if op in _BINARY:
+                left = args[0]
+                kids = [(EDGE_LEFT, left, left.op, left.args, left.name)]
+                if len(args) > 2:  # n-ary and/or: the right-nested tail is a node of its own
+                    tail = args[1:]
+                    kids.append((EDGE_RIGHT, (op, tail), op, tail, None))
+                else:
+                    right = args[1]
+                    kids.append((EDGE_RIGHT, right, right.op, right.args, right.name))
+            elif op in _UNARY:
+                (child,) = args
+                kids = [(EDGE_UNARY, child, child.op, child.args, child.name)]
+            else:
+                kids = []
+            for edge, child_key, child_op, child_args, child_name in kids:
+                g, sub = self._add(child_key, child_op, child_args, child_name, vocab)
+                children[edge] = g
+                parts.append(sub)
+        g = self._new(key, token, tuple(children))  # type: ignore[arg-type]
+        if parts:
+            sub = _first_occurrences(np.concatenate([np.array([g], dtype=np.int64), *parts]))
+        else:
+            sub = np.array([g], dtype=np.int64)
+        sub.setflags(write=False)
+        self.subnodes[key] = sub
+        return g, sub
+
+
+_DAG_REGISTRIES: dict[Vocabulary, _DagRegistry] = {}
+
+
+def _first_occurrences(values: np.ndarray) -> np.ndarray:
+    """The distinct values in order of first occurrence."""
+    _, first = np.unique(values, return_index=True)
+    return values[np.sort(first)]
+
+
+def _dag_registry(vocab: Vocabulary) -> _DagRegistry:
+    registry = _DAG_REGISTRIES.get(vocab)
+    if registry is None or registry.size > DAG_REGISTRY_SIZE:
+        registry = _DAG_REGISTRIES[vocab] = _DagRegistry()
+    return registry
+
+
+def batch_dag(
+    formulas: Sequence[Formula] | Iterable[Formula] | np.ndarray, vocab: Vocabulary
+) -> DagBatch:
+    """The distinct formulas among ``formulas`` as one DAG of distinct sub-formulas (``DagBatch``).
+
+    Each formula's sub-nodes are registered once (cached per vocabulary); a batch is then a few
+    numpy operations over the cached arrays, with no Python work per node. Nodes are numbered in
+    order of first appearance in the distinct formulas' prefix orders (the first root is node 0):
+    a function of the batch alone, not of what the process registered before, so a resumed run
+    batches exactly as the uninterrupted one did.
+    """
+    distinct, inverse = distinct_formulas(formulas)
+    if not distinct:
+        empty = np.zeros(0, dtype=np.int64)
+        return DagBatch(empty, np.zeros((0, 3), dtype=np.int64), np.zeros((2, 0), dtype=np.int64),
+                        empty.copy(), empty.copy(), inverse, distinct)
+    registry = _dag_registry(vocab)
+    add = registry.add
+    found = [add(f, vocab) for f in distinct]
+    root_gids = np.fromiter((g for g, _ in found), np.int64, len(found))
+    every = np.concatenate([sub for _, sub in found])
+    sorted_gids, first = np.unique(every, return_index=True)
+    order = np.argsort(first)  # sorted position -> rank of first appearance
+    nodes = sorted_gids[order]
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.shape[0])
+    n = nodes.shape[0]
+    child_gids = registry.children[nodes]
+    has = child_gids >= 0
+    children = np.full((n, 3), -1, dtype=np.int64)
+    children[has] = rank[np.searchsorted(sorted_gids, child_gids[has])]
+    types, parents = np.nonzero(has.T)  # edge-type-major: unary, left, right edges, then loops
+    m = parents.shape[0]
+    edge_index = np.empty((2, m + n), dtype=np.int64)
+    edge_index[0, :m] = children[parents, types]
+    edge_index[1, :m] = parents
+    edge_index[:, m:] = np.arange(n)
+    edge_type = np.empty(m + n, dtype=np.int64)
+    edge_type[:m] = types
+    edge_type[m:] = EDGE_SELF
+    return DagBatch(
+        node_tokens=registry.tokens[nodes],
+        children=children,
+        edge_index=edge_index,
+        edge_type=edge_type,
+        roots=rank[np.searchsorted(sorted_gids, root_gids)],
+        inverse=inverse,
+        distinct=distinct,
+    )
+
+
 __all__ = [
     "EDGE_LEFT",
     "EDGE_RIGHT",
     "EDGE_SELF",
     "EDGE_UNARY",
     "NUM_EDGE_TYPES",
+    "DagBatch",
     "FormulaGraph",
     "GraphBatch",
     "TokenBatch",
+    "batch_dag",
     "batch_graphs",
     "batch_tokens",
     "distinct_formulas",

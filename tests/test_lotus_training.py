@@ -1,0 +1,382 @@
+"""LOTUS wired into PPO training (lotus.experiments.representation_hooks): the variants run end to
+end on LetterWorld and log their losses, the gradient routing holds inside a real run, resume and
+seeds are bit-identical, the config section is checked, and acting uses the mean representation."""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+
+import numpy as np
+import pytest
+import torch
+
+import lotus.api
+from lotus.experiments import checkpoint as ckpt
+from lotus.experiments.commands import train_main
+from lotus.experiments.config import Config, ConfigError, RepresentationSection, resolve
+from lotus.experiments.representation_hooks import (
+    LOSS_GENERATOR,
+    ROLLOUT_GENERATOR,
+    clip_groups,
+    hooks_of,
+    resolve_variant,
+)
+from lotus.experiments.train import agent_spec, build_agent, make_env, seed_everything, train
+from lotus.ltl import parse
+from lotus.representation import RepresentationBatch, RepresentationConfig
+from lotus.rl import PPO
+from lotus.rl.ppo import Minibatch, ppo_loss
+
+WALL_CLOCK = ("time", "fps")
+REP_COLUMNS = ("tlpg_loss", "bisim_loss", "dynamics_loss", "task_std_mean", "task_std_min",
+               "task_std_max", "rep_dynamics")
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def tiny(out, encoder="lotus", frames=512, tasks="Eventually_1_5_1_4", seed=1,
+         **sections) -> Config:
+    data = {
+        "env": {"name": "letterworld", "tasks": tasks, "num_envs": 4},
+        "encoder": {"name": encoder},
+        "ppo": {"num_steps": 16, "batch_size": 32, "epochs": 2},
+        "frames": frames, "seed": seed, "threads": 1, "checkpoint_every": 2, "out": str(out),
+        "log": {"progress": False, "tensorboard": False},
+    }
+    for key, value in sections.items():
+        data.setdefault(key, {}).update(value)
+    return Config.from_dict(data)
+
+
+def rows(run_dir) -> list[dict[str, str]]:
+    with open(run_dir / "progress.csv", newline="") as f:
+        return [{k: v for k, v in r.items() if k not in WALL_CLOCK} for r in csv.DictReader(f)]
+
+
+def assert_same_weights(a: dict, b: dict) -> None:
+    assert a.keys() == b.keys()
+    for key in a:
+        assert torch.equal(a[key], b[key]), key
+
+
+# --------------------------------------------------------------------------- the variants run
+
+
+VARIANTS = {
+    "rgtn": ("rgtn", {}),
+    "tlpg": ("tlpg", {}),
+    "lotus": ("lotus", {}),
+    "lotus-all": ("lotus", {"encoder_grad": "all"}),
+    "rgcn+lotus": ("rgcn+lotus", {}),
+}
+
+
+@pytest.mark.parametrize("name", list(VARIANTS))
+def test_each_variant_trains_and_logs_its_losses(tmp_path, name):
+    encoder, rep = VARIANTS[name]
+    run = train(tiny(tmp_path / name, encoder, representation=rep))
+    assert (run.updates, run.frames) == (8, 512)
+    header = (tmp_path / name / "progress.csv").read_text().splitlines()[0].split(",")
+    last = run.history[-1]
+    for column in ("policy_loss", "value_loss", "entropy", "grad_norm"):
+        assert math.isfinite(last[column]), column
+    if name == "rgtn":  # the plain encoder: no add-on, nothing of it in the log
+        assert hooks_of(run.agent) is None and not hasattr(run.agent, "representation")
+        assert not [c for c in header if c in REP_COLUMNS or c.startswith("rep_")]
+        return
+    rcfg = run.agent.representation.config
+    for column in REP_COLUMNS:
+        assert column in header, column
+        assert all(math.isfinite(r[column]) for r in run.history), column
+    assert 0.01 <= last["task_std_min"] <= last["task_std_max"] <= 1.0
+    assert rcfg.gamma == run.config.ppo.gamma == 0.94  # the RL discount unless set
+    # Only routed terms are in the loss: TLPG everywhere; bisimulation in the lotus family only.
+    assert "rep_tlpg" in header
+    assert ("rep_bisim" in header) == (name != "tlpg")
+    # Clip groups: heads | encoder + ϱ | dynamics without the RL route, else heads+encoder | dyn.
+    assert "grad_norm_1" in header
+    assert ("grad_norm_2" in header) == (rcfg.encoder_grad != "all")
+    assert rcfg.encoder_grad == {"tlpg": "tlpg", "lotus-all": "all"}.get(name, "tlpg+bisim")
+    assert type(run.agent.encoder).__name__ == ("RGCN" if name == "rgcn+lotus" else "RGTN")
+
+
+def test_cli_trains_a_variant_with_representation_overrides(tmp_path, capsys):
+    out = tmp_path / "cli"
+    assert train_main(["--encoder", "rgcn+tlpg", "--frames", "128", "--out", str(out),
+                       "--no-progress", "--threads", "1", "env.num_envs=4", "ppo.num_steps=16",
+                       "ppo.batch_size=32", "log.tensorboard=false",
+                       "representation.tlpg_signal=advantage", "representation.init_std=0.2"]
+                      ) == 0
+    rcfg = lotus.api.load(out).agent.representation.config
+    assert (rcfg.tlpg_signal, rcfg.init_std, rcfg.encoder_grad) == ("advantage", 0.2, "tlpg")
+    assert rcfg.bisim_weight == 0.0  # the tlpg variant's value, kept
+    assert rows(out)[-1]["tlpg_loss"] not in ("", "0")  # the advantage is (almost) never 0
+
+
+# --------------------------------------------------------------------------- gradient routing
+
+
+@pytest.mark.parametrize("encoder_grad", ["tlpg+bisim", "all"])
+def test_clip_groups_keep_the_dynamics_model_alone(tmp_path, encoder_grad):
+    cfg = tiny(tmp_path / "r", "lotus", representation={"encoder_grad": encoder_grad})
+    agent = build_agent(cfg, agent_spec(make_env(cfg)), torch.device("cpu"))
+    groups = clip_groups(agent, agent.representation)
+    ids = [{id(p) for p in g} for g in groups]
+    assert sorted(i for g in ids for i in g) == sorted(id(p) for p in agent.parameters())
+    assert sum(len(g) for g in ids) == len(list(agent.parameters()))  # a partition
+    assert ids[-1] == {id(p) for p in agent.representation.dynamics.parameters()}
+    encoder = {id(p) for p in agent.encoder.parameters()}
+    heads = {id(p) for p in agent.actor.parameters()}
+    if encoder_grad == "all":  # the RL loss trains the encoder: clipped with the heads
+        assert len(groups) == 2 and encoder | heads <= ids[0]
+    else:
+        assert len(groups) == 3 and heads <= ids[0] and encoder <= ids[1]
+        assert {id(p) for p in agent.representation.policy.parameters()} <= ids[1]
+
+
+def rollout_with_rewards(cfg: Config, tries: int = 20) -> tuple[PPO, dict]:
+    """A real PPO after a collected rollout that has a nonzero task reward, and its batch."""
+    seed_everything(cfg.seed)
+    env = make_env(cfg)
+    agent = build_agent(cfg, agent_spec(env), torch.device("cpu"))
+    ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed)
+    hooks_of(agent).install(ppo)
+    ppo.reset(seed=cfg.seed)
+    for _ in range(tries):
+        ppo.collect()
+        if np.abs(ppo.buffer.rewards).sum() > 0:
+            break
+    else:
+        pytest.fail("no task reward in any rollout")
+    captured = {}
+    ppo.batch_hooks.append(lambda p, batch: captured.update(batch))
+    ppo.cfg.epochs = 0  # run the batch hooks only; the minibatch is built below
+    ppo.update()
+    return ppo, captured
+
+
+def full_minibatch(ppo: PPO, batch: dict) -> Minibatch:
+    size = ppo.buffer.num_steps * ppo.buffer.num_envs
+    return Minibatch(torch.arange(size), batch["obs"], ppo.buffer.tasks.reshape(size),
+                     batch["actions"], batch["log_probs"], batch["values"],
+                     batch["advantages"], batch["returns"], batch["rewards"], batch["ends"],
+                     dict(batch["extras"]))
+
+
+def grads(params) -> list[torch.Tensor]:
+    return [p.grad for p in params if p.grad is not None and p.grad.abs().sum() > 0]
+
+
+def encoder_grads_of(agent, loss: torch.Tensor) -> tuple[list, list]:
+    agent.zero_grad(set_to_none=True)
+    loss.backward()
+    heads = [p for n, p in agent.named_parameters()
+             if n.startswith(("actor", "critic", "obs_net"))]
+    return grads(agent.encoder.parameters()), grads(heads)
+
+
+@pytest.mark.parametrize("encoder_grad", ["tlpg+bisim", "all"])
+def test_rl_loss_reaches_the_encoder_only_when_routed(tmp_path, encoder_grad):
+    cfg = tiny(tmp_path / "r", "lotus", tasks="Eventually_1_2_1_2",
+               env={"num_envs": 8}, ppo={"num_steps": 32},
+               representation={"encoder_grad": encoder_grad})
+    ppo, batch = rollout_with_rewards(cfg)
+    agent, rep = ppo.agent, ppo.agent.representation
+    mb = full_minibatch(ppo, batch)
+
+    terms, _ = ppo_loss(agent, mb, cfg.ppo)  # the PPO loss alone, in the real update's form
+    encoder, heads = encoder_grads_of(agent, terms["loss"])
+    assert heads
+    if encoder_grad == "all":
+        assert encoder  # the RL route is open
+    else:
+        assert encoder == []  # LOTUS as published: the RL loss never reaches the encoder
+        assert all(p.grad is None for p in agent.encoder.parameters())
+
+    def rep_terms():
+        _, out = ppo_loss(agent, mb, cfg.ppo)
+        return rep.losses(RepresentationBatch(
+            out.task_embedding, mb.extras["psi_pi"], mb.actions, mb.rewards,
+            mb.extras["next_mean"], mb.ends, returns=mb.returns, advantages=mb.advantages,
+            values=mb.values), torch.Generator().manual_seed(0))
+
+    tlpg_enc, tlpg_heads = encoder_grads_of(agent, rep_terms()["tlpg"])
+    assert tlpg_enc and not tlpg_heads
+    assert rep.policy.raw_log_std.grad is not None  # ϱ learns from TLPG
+    bisim_enc, bisim_heads = encoder_grads_of(agent, rep_terms()["bisim"])
+    assert bisim_enc and not bisim_heads
+    dyn_enc, _ = encoder_grads_of(agent, rep_terms()["dynamics"])
+    assert dyn_enc == [] and grads(rep.dynamics.parameters())
+
+
+def test_tlpg_variant_routes_bisimulation_nowhere(tmp_path):
+    # tlpg: bisimulation is a logged diagnostic only (no weight, no route, computed without grad).
+    cfg = tiny(tmp_path / "r", "tlpg", tasks="Eventually_1_2_1_2")
+    ppo, batch = rollout_with_rewards(cfg)
+    mb = full_minibatch(ppo, batch)
+    _, out = ppo_loss(ppo.agent, mb, cfg.ppo)
+    terms = hooks_of(ppo.agent).extra_loss(ppo.agent, mb, out)
+    assert set(terms) == {"rep_tlpg", "rep_dynamics"}
+    assert hooks_of(ppo.agent).pop_stats()["bisim_loss"] > 0
+
+
+def test_first_minibatch_sees_the_stored_sample(tmp_path):
+    # The heads see the stored ψ̂_π, not a fresh one: PPO's first ratio is exactly 1, and the
+    # stored ψ̂_π differ from the mean by noise of scale ϱ.
+    cfg = tiny(tmp_path / "r", "lotus")
+    seed_everything(cfg.seed)
+    env = make_env(cfg)
+    agent = build_agent(cfg, agent_spec(env), torch.device("cpu"))
+    ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed)
+    hooks_of(agent).install(ppo)
+    ppo.reset(seed=cfg.seed)
+    ppo.collect()
+    psi = torch.as_tensor(ppo.buffer.extras["psi_pi"][0])
+    mean = agent.embed_tasks(ppo.buffer.tasks[0]).detach()
+    noise = (psi - mean).std().item()
+    assert 0.05 < noise < 0.2
+    ratios = []
+    ppo.extra_losses.append(lambda a, mb, out: ratios.append(
+        (a.log_prob(out.dist, mb.actions) - mb.log_probs).abs().max().item()) or {})
+    ppo.update()
+    assert ratios[0] < 1e-5
+
+
+# --------------------------------------------------------------------------- determinism
+
+
+def test_resume_of_a_lotus_run_equals_the_uninterrupted_run(tmp_path):
+    full = train(tiny(tmp_path / "full", frames=6 * 64))
+    train(tiny(tmp_path / "cut", frames=6 * 64), stop_after=3)
+    saved = ckpt.load(tmp_path / "cut" / ckpt.CHECKPOINT)
+    assert saved["updates"] == 3
+    assert set(saved["rng"]["generators"]) == {ROLLOUT_GENERATOR, LOSS_GENERATOR}
+    resumed = train(tiny(tmp_path / "cut", frames=6 * 64), resume=True)
+    assert resumed.updates == full.updates == 6
+    assert_same_weights(full.agent.state_dict(), resumed.agent.state_dict())
+    assert any(k.startswith("representation.") for k in full.agent.state_dict())
+    for name, g in hooks_of(full.agent).generators().items():
+        assert torch.equal(g.get_state(), hooks_of(resumed.agent).generators()[name].get_state())
+    assert rows(tmp_path / "full") == rows(tmp_path / "cut")
+
+
+def test_resume_without_the_generators_is_refused(tmp_path):
+    train(tiny(tmp_path / "cut", frames=3 * 64), stop_after=1)
+    path = tmp_path / "cut" / ckpt.CHECKPOINT
+    state = ckpt.load(path)
+    del state["rng"]["generators"]
+    ckpt.save(path, {k: v for k, v in state.items() if k != "format"})
+    with pytest.raises(ValueError, match="representation_rollout"):
+        train(tiny(tmp_path / "cut", frames=3 * 64), resume=True)
+
+
+def test_same_seed_same_run_and_the_seed_matters(tmp_path):
+    a = train(tiny(tmp_path / "a", frames=256))
+    b = train(tiny(tmp_path / "b", frames=256))
+    assert_same_weights(a.agent.state_dict(), b.agent.state_dict())
+    assert rows(tmp_path / "a") == rows(tmp_path / "b")
+    train(tiny(tmp_path / "c", frames=256, seed=2))
+    assert rows(tmp_path / "a") != rows(tmp_path / "c")
+
+
+def test_the_add_on_leaves_the_agents_initial_weights_alone(tmp_path):
+    # Same seed: lotus starts from rgtn's exact weights (the add-on is built afterwards), so a
+    # comparison of the two isolates the training signal.
+    cfg = tiny(tmp_path / "x", "lotus")
+    env = make_env(cfg)
+    seed_everything(1)
+    with_rep = build_agent(cfg, agent_spec(env), torch.device("cpu")).state_dict()
+    seed_everything(1)
+    cfg.encoder.name = "rgtn"
+    plain = build_agent(cfg, agent_spec(env), torch.device("cpu")).state_dict()
+    assert_same_weights(plain, {k: v for k, v in with_rep.items()
+                                if not k.startswith("representation.")})
+
+
+# --------------------------------------------------------------------------- acting
+
+
+def test_acting_uses_the_mean_unless_sample_at_eval(tmp_path):
+    run = train(tiny(tmp_path / "r", "lotus", frames=128))
+    assert run.evaluate(episodes=4)["episodes"] == 4
+    loaded = lotus.api.load(tmp_path / "r")
+    agent = loaded.agent
+    mean = agent.embed_tasks(np.asarray([parse("F (a & F b)").id] * 3))
+    assert torch.equal(agent.eval_embedding(mean), mean)
+    obs = np.zeros((3, 7, 7, 13), dtype=np.float32)
+    first = loaded.act(obs, "F (a & F b)")
+    torch.manual_seed(5)
+    greedy = [loaded.act(obs, "F (a & F b)", deterministic=True) for _ in range(3)]
+    assert first.shape == (3,) and all((g == greedy[0]).all() for g in greedy)
+
+    sampled = lotus.api.load(tmp_path / "r", sample_at_eval=True).agent
+    assert not torch.equal(sampled.eval_embedding(mean), mean)
+    # In training mode (PPO's value bootstrap) the mean, whatever sample_at_eval says.
+    sampled.train()
+    assert torch.equal(sampled.eval_embedding(mean), mean)
+    train(tiny(tmp_path / "p", "rgcn", frames=64))
+    with pytest.raises(ValueError, match="no representation"):
+        lotus.api.load(tmp_path / "p", sample_at_eval=True)
+
+
+# --------------------------------------------------------------------------- config
+
+
+def test_representation_section_mirrors_representation_config():
+    import dataclasses
+
+    assert ([f.name for f in dataclasses.fields(RepresentationSection)]
+            == [f.name for f in dataclasses.fields(RepresentationConfig)])
+
+
+def test_variant_names_and_representation_keys_resolve():
+    cfg = resolve(overrides=["encoder.name=gat+lotus", "representation.bisim_weight=0.25",
+                             "representation.dynamics_hidden=[32,32]", "ppo.gamma=0.9"])
+    encoder, rcfg = resolve_variant(cfg)
+    assert encoder == "gat" and rcfg.encoder_grad == "tlpg+bisim"
+    assert (rcfg.bisim_weight, rcfg.dynamics_hidden, rcfg.gamma) == (0.25, [32, 32], 0.9)
+    cfg = resolve(overrides=["encoder.name=lotus", "representation.gamma=0.5"])
+    assert resolve_variant(cfg)[1].gamma == 0.5
+    assert resolve_variant(resolve(overrides=["encoder.name=rgtn"])) == ("rgtn", None)
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["encoder.name=lotus", "representation.tlpg_wieght=1"],
+     "unknown config key 'representation.tlpg_wieght'"),
+    (["encoder.name=lotus", "representation.tlpg_signal=value"],
+     "representation.tlpg_signal: expected one of"),
+    (["encoder.name=lotus", "representation.tlpg_weight=-1"], "representation.tlpg_weight"),
+    (["encoder.name=lotus", "representation.init_std=lots"],
+     "'representation.init_std': expected a number"),
+    (["encoder.name=lotus", "representation.init_std=2"], "min_std < init_std < max_std"),
+    (["encoder.name=rgtn", "representation.tlpg_weight=1"],
+     "'representation.tlpg_weight': encoder 'rgtn' has no representation add-on"),
+    (["encoder.name=none+lotus"], "'encoder.name'"),
+    (["encoder.name=rgtn+bisim"], "'encoder.name': unknown agent variant"),
+    (["encoder.name=lotus", "agent.task_grad=none"], "'agent.task_grad'"),
+    (["encoder.name=lotus", "ppo.gamma=1"], "'representation.gamma'"),
+])
+def test_config_errors_name_the_key(overrides, message):
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        resolve(overrides=overrides)
+
+
+def test_resolved_config_round_trips_through_the_run_folder(tmp_path):
+    run = train(tiny(tmp_path / "r", "lotus", frames=64,
+                     representation={"pairs": "all", "sample_at_eval": True}))
+    import yaml
+
+    saved = yaml.safe_load((tmp_path / "r" / "config.yaml").read_text())
+    assert saved["representation"]["pairs"] == "all"
+    assert saved["representation"]["tlpg_weight"] is None  # the variant's value
+    loaded = lotus.api.load(tmp_path / "r")
+    assert loaded.agent.representation.config == run.agent.representation.config
+    assert loaded.agent.representation.config.sample_at_eval
