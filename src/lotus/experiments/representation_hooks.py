@@ -189,9 +189,10 @@ def clip_groups(agent: Agent, rep: TaskRepresentation) -> list[list[nn.Parameter
     - ``[heads, encoder + ϱ, dynamics model]`` when the RL loss does not reach the encoder;
     - ``[heads + encoder + ϱ, dynamics model]`` when it does (``rl``, ``all``).
 
-    The dynamics model is always clipped alone: its NLL gradient grows as its σ shrinks (a
-    trained LOTUS run measured ~430 against the encoder's ~0.8), and in a shared group it would
-    scale everyone else's step down by that much (results/lotus-vs-rgtn).
+    The dynamics model is always clipped alone: its NLL gradient grows as its σ shrinks (36 at
+    the first update of a LOTUS run, ~430 at the end, against the encoder's ~0.8), so in a shared
+    group the clip would bound P̂'s gradient only and scale the others' by a drifting factor
+    (Adam undoes a steady one, not a drifting one; results/lotus-vs-rgtn).
     """
     dynamics = {id(p) for p in rep.dynamics.parameters()}
     params = list(agent.parameters())
