@@ -11,7 +11,7 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
 HERE = Path(__file__).parent
 RUNS = {"rgtn-fixed-s1.csv": "fixed map, agent-centred (LTL2Action Letter-7x7-v3)",
