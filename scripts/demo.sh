@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The main job: install into .venv, train RGTN on LetterWorld for a few minutes, evaluate it on the
-# i.i.d. and Depth-up splits of the partially-ordered tasks, and print the table.
+# i.i.d. and Depth-up splits of the partially-ordered tasks, and print the table. The world is
+# LTL2Action's Letter-7x7-v3 setting (one fixed map, agent-centred view): with a new map every
+# episode RGTN stayed near 0.35 success after 1.1M frames (results/learning-check/).
 #   DEMO_FRAMES=500000 DEMO_ENCODER=lotus bash scripts/demo.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -11,7 +13,8 @@ out=${DEMO_OUT:-runs/demo-$encoder}
 lotus=.venv/bin/lotus
 if [ -f "$out/checkpoint.pt" ]; then resume=--resume; else resume=; fi
 $lotus train --env letterworld --tasks Eventually_1_5_1_4 --encoder "$encoder" \
-    --frames "$frames" --seed 1 --out "$out" $resume
+    --frames "$frames" --seed 1 --out "$out" $resume \
+    env.options.fixed_map=true env.options.agent_centric=true
 for split in Eventually_1_5_1_4 Eventually_10_15_1_4; do
     $lotus eval "$out" --tasks "$split" --episodes 200 --seed 0 --json "$out/eval-$split.json" >/dev/null
 done
