@@ -57,3 +57,12 @@ def test_user_errors_are_one_line_and_exit_2(capsys, argv, needle) -> None:
     assert err.startswith("lotus: error: ")
     assert needle in err
     assert "Traceback" not in err
+
+
+def test_the_top_level_api_is_there_without_importing_torch_for_ltl() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys, lotus, lotus.ltl; assert 'torch' not in sys.modules; "
+            "assert callable(lotus.train) and callable(lotus.load)")
+    subprocess.run([sys.executable, "-c", code], check=True)
