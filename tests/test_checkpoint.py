@@ -7,7 +7,6 @@ wall-clock columns ``time``/``fps``), also when resumed in a new process.
 
 from __future__ import annotations
 
-import csv
 import os
 import subprocess
 import sys
@@ -19,8 +18,7 @@ import torch
 from lotus.experiments import checkpoint as ckpt
 from lotus.experiments.config import Config, ConfigError
 from lotus.experiments.train import train
-
-WALL_CLOCK = ("time", "fps")
+from run_helpers import assert_same_weights, rows
 
 
 @pytest.fixture(autouse=True)
@@ -42,17 +40,6 @@ def small_config(out, **changes) -> Config:
     for key, value in changes.items():
         setattr(cfg, key, value)
     return cfg
-
-
-def rows(run_dir) -> list[dict[str, str]]:
-    with open(run_dir / "progress.csv", newline="") as f:
-        return [{k: v for k, v in r.items() if k not in WALL_CLOCK} for r in csv.DictReader(f)]
-
-
-def assert_same_weights(a: dict, b: dict) -> None:
-    assert a.keys() == b.keys()
-    for key in a:
-        assert torch.equal(a[key], b[key]), key
 
 
 def test_atomic_write_keeps_the_old_file_when_writing_fails(tmp_path, monkeypatch):

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+from letterworld_maps import DOWN, LEFT, MAP, PROPS, RIGHT, UP
 from lotus.envs import LetterWorld, LetterWorldVec, is_valid_map, make_letterworld_task
 from lotus.envs.letterworld import DEFAULT_LETTERS
 from lotus.envs.maps import MapSampler, format_grid, parse_grid
@@ -19,18 +20,6 @@ from lotus.envs.tasks import TaskSpec
 from lotus.ltl import formula_by_id
 from lotus.ltl.samplers import make_sampler
 from lotus.play import play
-
-UP, DOWN, LEFT, RIGHT = 0, 1, 2, 3
-PROPS = tuple("abcdefghijkl")
-MAP = [
-    ".ab...d",
-    "c......",
-    ".......",
-    ".......",
-    ".......",
-    ".......",
-    "e......",
-]
 
 
 def reference_valid(grid: np.ndarray, size: int, empty: int) -> bool:

@@ -4,7 +4,6 @@ seeds are bit-identical, the config section is checked, and acting uses the mean
 
 from __future__ import annotations
 
-import csv
 import math
 import re
 
@@ -28,8 +27,8 @@ from lotus.ltl import parse
 from lotus.representation import RepresentationBatch, RepresentationConfig
 from lotus.rl import PPO
 from lotus.rl.ppo import Minibatch, ppo_loss
+from run_helpers import assert_same_weights, rows
 
-WALL_CLOCK = ("time", "fps")
 REP_COLUMNS = ("tlpg_loss", "bisim_loss", "dynamics_loss", "task_std_mean", "task_std_min",
                "task_std_max", "rep_dynamics")
 
@@ -54,17 +53,6 @@ def tiny(out, encoder="lotus", frames=512, tasks="Eventually_1_5_1_4", seed=1,
     for key, value in sections.items():
         data.setdefault(key, {}).update(value)
     return Config.from_dict(data)
-
-
-def rows(run_dir) -> list[dict[str, str]]:
-    with open(run_dir / "progress.csv", newline="") as f:
-        return [{k: v for k, v in r.items() if k not in WALL_CLOCK} for r in csv.DictReader(f)]
-
-
-def assert_same_weights(a: dict, b: dict) -> None:
-    assert a.keys() == b.keys()
-    for key in a:
-        assert torch.equal(a[key], b[key]), key
 
 
 # --------------------------------------------------------------------------- the variants run

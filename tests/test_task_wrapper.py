@@ -11,6 +11,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from letterworld_maps import DOWN, LEFT, MAP, PROPS, RIGHT, UP
 from lotus.envs import (
     LetterWorld,
     LetterWorldVec,
@@ -24,18 +25,6 @@ from lotus.envs.progression_table import ProgressionTable
 from lotus.ltl import FALSE, TRUE, formula_by_id, parse, progress
 from lotus.ltl.samplers import FixedTask, make_sampler
 
-UP, DOWN, LEFT, RIGHT = 0, 1, 2, 3
-PROPS = tuple("abcdefghijkl")
-# a and b right of the start, c below it, d and e across the edges (left and up).
-MAP = [
-    ".ab...d",
-    "c......",
-    ".......",
-    ".......",
-    ".......",
-    ".......",
-    "e......",
-]
 TO_B_AVOIDING_A = [DOWN, RIGHT, RIGHT, UP]  # via c, ends on b
 
 
