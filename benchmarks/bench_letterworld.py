@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/bench_letterworld.py
     .venv/bin/python benchmarks/bench_letterworld.py --envs 256 --steps 4000 --maps fixed
+    .venv/bin/python benchmarks/bench_letterworld.py --repeats 3   # best and median of 3 runs
 
 Each configuration (task family, map variant, batch size) runs in a fresh process, so none
 profits from formulas another one already interned and progressed: reset with seed 0, warm up
@@ -17,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import time
@@ -80,6 +82,8 @@ def main() -> None:
     parser.add_argument("--maps", nargs="+", choices=["fixed", "new"], default=["fixed", "new"])
     parser.add_argument("--steps", type=int, default=2000, help="timed batched steps")
     parser.add_argument("--warmup", type=int, default=300, help="untimed batched steps first")
+    parser.add_argument("--repeats", type=int, default=1,
+                        help="fresh processes per configuration; prints the best and the median")
     parser.add_argument("--one", nargs=3, metavar=("TASK", "MAPS", "ENVS"),
                         help=argparse.SUPPRESS)  # the child process of one configuration
     args = parser.parse_args()
@@ -89,13 +93,16 @@ def main() -> None:
         return
 
     print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
-    print(f"{'task':<20} {'maps':<6} {'envs':>5} {'env steps/s':>12} {'episodes/step':>14} "
-          f"{'task draws':>11}")
+    print(f"{'task':<20} {'maps':<6} {'envs':>5} {'env steps/s':>12} {'median':>10} "
+          f"{'episodes/step':>14} {'task draws':>11}")
     for task in args.tasks + ([] if args.no_baseline else [BASELINE]):
         for maps in args.maps:
             for n in args.envs:
-                r = run_isolated(task, maps, n, args.steps, args.warmup)
-                print(f"{task:<20} {maps:<6} {n:>5} {r['steps_per_s']:>12,.0f} "
+                runs = [run_isolated(task, maps, n, args.steps, args.warmup)
+                        for _ in range(max(1, args.repeats))]
+                r = max(runs, key=lambda x: x["steps_per_s"])
+                median = statistics.median(x["steps_per_s"] for x in runs)
+                print(f"{task:<20} {maps:<6} {n:>5} {r['steps_per_s']:>12,.0f} {median:>10,.0f} "
                       f"{r['episodes_per_step']:>14.2f} {r['draw_share']:>10.0%}", flush=True)
     print(f"load average after: {os.getloadavg()[0]:.2f} (above the core count: noisy numbers)")
     print("task draws = share of the time spent in sampler.sample()")

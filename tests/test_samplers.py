@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from lotus.ltl import Formula, entails, is_cosafe, parse, propositions
+from lotus.ltl.formula import And, Eventually, Or, prop
 from lotus.ltl.samplers import (
     EventuallySampler,
     FixedTask,
@@ -287,3 +288,28 @@ def test_fixed_task_always_gives_its_formula():
     assert FixedTask(parse("F a"), LETTERS).propositions == tuple(LETTERS)
     with pytest.raises(ValueError, match="not in the propositions"):
         FixedTask("F z", LETTERS)
+
+
+def test_sequence_memo_gives_the_formulas_built_without_it(monkeypatch):
+    """Sequences are remembered by their steps (issue 3's speed); a tiny bound that clears the
+    memo all the time must give the same formulas as the default one."""
+    from lotus.ltl import samplers
+
+    sampler = EventuallySampler(LETTERS, 1, 5, 1, 4)
+    rng = np.random.default_rng(8)
+    plans = [sampler.plan(rng) for _ in range(300)]
+    remembered = [sampler.build(p) for p in plans]
+    monkeypatch.setattr(samplers, "_SEQUENCE_MEMO_SIZE", 2)
+    samplers._SEQUENCE_MEMO.clear()
+    assert [sampler.build(p) for p in plans] == remembered
+    assert len(samplers._SEQUENCE_MEMO) <= 2
+    by_hand = [And(*(_chain(seq) for seq in p)) for p in plans]
+    assert by_hand == remembered
+
+
+def _chain(steps):
+    task = None
+    for step in reversed(steps):
+        term = Or(*(prop(p) for p in step))
+        task = Eventually(term if task is None else And(term, task))
+    return task

@@ -4,9 +4,14 @@ Formulas get small local *state* numbers; ``next[state, label_id]`` holds the pr
 or -1 until some env first needs it, when :func:`lotus.ltl.progress` computes it once. A batched
 step is then ``next[states, labels]`` plus a Python call per distinct *new* (formula, label) pair.
 
-Progression only reads the propositions that occur in the formula, so a miss is computed on the
-label restricted to them and filled in for every label with the same restriction: a formula over
-4 of LetterWorld's 12 letters needs at most 5 progressions, not 13, and usually 1 or 2.
+One progression is filled in for every label that must progress alike (a label *group*):
+
+* labels with the same restriction to the formula's propositions (progression reads no other);
+* in a world whose labels hold at most one proposition (LetterWorld), every label outside the
+  formula's ``support`` (:func:`lotus.ltl.facts.support`) joins the empty label: for
+  ``F (a & F b) & F c`` only ``a`` and ``c`` can change the task, so visiting ``b`` or any other
+  letter costs nothing once the empty label has been seen. With fresh random tasks, where every
+  episode brings formulas never seen before, this halves the progressions computed (issue 3).
 """
 
 from __future__ import annotations
@@ -15,8 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from lotus.ltl.analysis import propositions
-from lotus.ltl.formula import FALSE, TRUE, Formula
+from lotus.ltl.formula import FALSE, TRUE, Formula, prop
 from lotus.ltl.progression import progress
 
 UNKNOWN = -1
@@ -31,10 +35,18 @@ class ProgressionTable:
     keeps a bounded table.
     """
 
-    def __init__(self, label_sets: Sequence[frozenset[str]], max_states: int = 1 << 16) -> None:
+    def __init__(self, label_sets: Sequence[frozenset[str]], max_states: int = 1 << 16,
+                 share_single_labels: bool = True) -> None:
         self.label_sets = label_sets
         self.max_states = max_states
-        self._group_cache: dict[frozenset[str], np.ndarray] = {}
+        # False: group labels by their restriction to the formula only (the reference grouping).
+        self.share_single_labels = share_single_labels
+        self.progressions = 0  # how many progressions the table has computed (a statistic)
+        # key -> (group number per label id, per group its label ids and the label to progress)
+        self._group_cache: dict[tuple[bool, int], tuple[np.ndarray, list[tuple[np.ndarray,
+                                                                          frozenset[str]]]]] = {}
+        self._label_masks: list[int] = []
+        self._single = True  # every label holds at most one proposition
         self._reset_storage(64)
 
     def _reset_storage(self, capacity: int) -> None:
@@ -80,19 +92,33 @@ class ProgressionTable:
 
     def _fill(self, state: int, label: int) -> None:
         formula = self._formulas[state]
-        used = propositions(formula)
-        groups = self._groups(used)
-        nxt = self.state(progress(formula, self.label_sets[label] & used))
-        self.next[state, groups == groups[label]] = nxt
+        numbers, groups = self._groups(formula)
+        members, representative = groups[numbers[label]]
+        if formula.idle and not representative:  # a step with nothing true changes nothing
+            self.next[state, members] = state
+            return
+        self.next[state, members] = self.state(progress(formula, representative))
+        self.progressions += 1
 
-    def _groups(self, used: frozenset[str]) -> np.ndarray:
-        """Label ids numbered by their restriction to ``used``: equal numbers progress alike."""
-        found = self._group_cache.get(used)
-        if found is None or len(found) != len(self.label_sets):
+    def _groups(self, formula: Formula) -> tuple[np.ndarray, list[tuple[np.ndarray,
+                                                                       frozenset[str]]]]:
+        """Label ids numbered by group (equal numbers progress ``formula`` alike), and each
+        group's label ids with the label to progress it by (the smallest that acts alike)."""
+        if len(self._label_masks) != len(self.label_sets):
+            self._label_masks = [_mask(s) for s in self.label_sets]
+            self._single = (self.share_single_labels
+                            and all(len(s) <= 1 for s in self.label_sets))
+            self._group_cache.clear()
+        key = ((True, formula.support) if self._single
+               else (False, formula.mask))
+        found = self._group_cache.get(key)
+        if found is None:
             numbers: dict[frozenset[str], int] = {}
-            found = np.array([numbers.setdefault(s & used, len(numbers))
-                              for s in self.label_sets], dtype=np.int64)
-            self._group_cache[used] = found
+            ids = np.array([numbers.setdefault(_restrict(names, mask, key[1]), len(numbers))
+                            for names, mask in zip(self.label_sets, self._label_masks,
+                                                   strict=True)], dtype=np.int64)
+            groups = [(np.flatnonzero(ids == g), names) for names, g in numbers.items()]
+            found = self._group_cache[key] = (ids, groups)
         return found
 
     def compact(self, live: np.ndarray) -> np.ndarray:
@@ -105,6 +131,10 @@ class ProgressionTable:
         # Formulas unpickle re-interned under this process's ids; the cached ids must follow.
         self.__dict__.update(state)
         self.ids[: len(self._formulas)] = [f.id for f in self._formulas]
+        # Proposition bits (Formula.mask) are per process too: rebuild the label groups.
+        for key, default in (("share_single_labels", True), ("progressions", 0)):
+            self.__dict__.setdefault(key, default)  # checkpoints from before they existed
+        self._label_masks, self._single, self._group_cache = [], True, {}
 
     def _grow(self, rows: int | None = None, cols: int | None = None) -> None:
         rows = rows or self.next.shape[0]
@@ -114,3 +144,17 @@ class ProgressionTable:
         self.next = grown
         self.ids = np.resize(self.ids, rows)
         self.outcome = np.resize(self.outcome, rows)
+
+
+def _mask(names: frozenset[str]) -> int:
+    out = 0
+    for name in names:
+        out |= prop(name).mask
+    return out
+
+
+def _restrict(names: frozenset[str], mask: int, relevant: int) -> frozenset[str]:
+    """``names`` without the propositions outside the mask ``relevant``."""
+    if mask & relevant == mask:
+        return names
+    return frozenset(p for p in names if prop(p).mask & relevant)

@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from lotus.ltl.analysis import non_cosafe_part, propositions
-from lotus.ltl.formula import Formula
+from lotus.ltl.formula import Formula, prop
 from lotus.ltl.parser import parse
 from lotus.ltl.samplers import FixedTask, TaskSampler, make_sampler
 
@@ -80,14 +80,21 @@ class TaskChecker:
     def __init__(self, env_propositions: Iterable[str], env_name: str) -> None:
         self.propositions = frozenset(env_propositions)
         self.env_name = env_name
-        # Formulas, not ids: ids are per process, and a pickled env must not trust old ones.
-        self._ok: set[Formula] = set()
+        self._mask: int | None = None  # proposition bits are per process: computed on first use
 
     def __call__(self, task: Formula) -> Formula:
-        if task not in self._ok:
+        if self._mask is None:
+            self._mask = 0
+            for name in self.propositions:
+                self._mask |= prop(name).mask
+        # Fresh tasks are new formulas every episode: the O(1) facts decide, and only a task
+        # that fails goes through check_task, which says why.
+        if task.is_constant or not task.cosafe or task.mask & ~self._mask:
             check_task(task, self.propositions, self.env_name)
-            self._ok.add(task)
         return task
+
+    def __getstate__(self) -> dict:
+        return {**self.__dict__, "_mask": None}
 
 
 def task_rng(seed: int | None) -> np.random.Generator:

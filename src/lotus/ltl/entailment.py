@@ -24,8 +24,9 @@ def entails(a: Formula, b: Formula) -> bool:
     if a is b or b is TRUE or a is FALSE:
         return True
     # Constructors fold constants away, so every rule bottoms out in ``x is y`` for sub-formulas
-    # x of a and y of b: without a shared proposition nothing can be shown.
-    if not a.mask & b.mask:
+    # x of a and y of b: without a shared proposition nothing can be shown, nor when a lacks a
+    # proposition that b needs (``Formula.needs``: F (c & F d) needs c and d).
+    if not a.mask & b.mask or b.needs & ~a.mask:
         return False
     memo = a._entails
     found = memo.get(b)
@@ -34,34 +35,48 @@ def entails(a: Formula, b: Formula) -> bool:
     return found
 
 
+# The rules below are written as loops, not all()/any() over generators: this runs on every new
+# junction that progression builds (issue 3's fresh-task throughput), and a generator costs a
+# frame per operand.
 def _entails(a: Formula, b: Formula) -> bool:
     # Split the junctions first: they are exact (not merely sufficient) decompositions.
-    if b.op == AND:
-        return all(entails(a, c) for c in b.args)
-    if a.op == OR:
-        return all(entails(d, b) for d in a.args)
-    if a.op == AND and any(entails(c, b) for c in a.args):
+    b_op, a_op = b.op, a.op
+    if b_op == AND:
+        for c in b.args:  # noqa: SIM110 (a loop, see above)
+            if not entails(a, c):
+                return False
         return True
-    if b.op == OR and any(entails(a, d) for d in b.args):
+    if a_op == OR:
+        for d in a.args:  # noqa: SIM110
+            if not entails(d, b):
+                return False
         return True
-    if b.op == EVENTUALLY:
+    if a_op == AND:
+        for c in a.args:
+            if entails(c, b):
+                return True
+    if b_op == OR:
+        for d in b.args:
+            if entails(a, d):
+                return True
+    if b_op == EVENTUALLY:
         # a ⊨ x implies a ⊨ F x; F x ⊨ F y when x ⊨ F y; x U y ⊨ F y.
         if entails(a, b.args[0]):
             return True
-        if a.op == EVENTUALLY and entails(a.args[0], b):
+        if a_op == EVENTUALLY and entails(a.args[0], b):
             return True
-        if a.op == UNTIL and entails(a.args[1], b):
+        if a_op == UNTIL and entails(a.args[1], b):
             return True
-    if b.op == UNTIL:
+    if b_op == UNTIL:
         left, right = b.args
         if entails(a, right):
             return True
-        if a.op == UNTIL and entails(a.args[0], left) and entails(a.args[1], right):
+        if a_op == UNTIL and entails(a.args[0], left) and entails(a.args[1], right):
             return True
-    if a.op == ALWAYS:
+    if a_op == ALWAYS:
         # G x ⊨ x, and G x ⊨ G y when x ⊨ y.
         if entails(a.args[0], b):
             return True
-        if b.op == ALWAYS and entails(a.args[0], b.args[0]):
+        if b_op == ALWAYS and entails(a.args[0], b.args[0]):
             return True
     return False

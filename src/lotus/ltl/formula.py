@@ -12,22 +12,25 @@ construction, progression needs no separate simplification pass and its output i
 from __future__ import annotations
 
 from collections.abc import Iterable
+from operator import attrgetter
 from typing import Final
 
-# Operator names double as the keys of the nested-tuple format (see ``tuples.py``).
-PROP: Final = "prop"
-TRUE_OP: Final = "true"
-FALSE_OP: Final = "false"
-NOT: Final = "not"
-AND: Final = "and"
-OR: Final = "or"
-NEXT: Final = "next"
-EVENTUALLY: Final = "eventually"
-ALWAYS: Final = "always"
-UNTIL: Final = "until"
+from lotus.ltl import facts
+from lotus.ltl.ops import (  # re-exported (see __all__): they have always been imported from here
+    ALWAYS,
+    AND,
+    EVENTUALLY,
+    FALSE_OP,
+    NEXT,
+    NOT,
+    OPERATORS,
+    OR,
+    PROP,
+    TRUE_OP,
+    UNARY_OPERATORS,
+    UNTIL,
+)
 
-OPERATORS: Final = (TRUE_OP, FALSE_OP, NOT, AND, OR, NEXT, EVENTUALLY, ALWAYS, UNTIL)
-UNARY_OPERATORS: Final = (NOT, NEXT, EVENTUALLY, ALWAYS)
 _UNARY_SYMBOL: Final = {NOT: "!", NEXT: "X ", EVENTUALLY: "F ", ALWAYS: "G "}
 
 # Printing precedence: a larger number binds tighter (unary > U > & > |).
@@ -40,14 +43,22 @@ _PRECEDENCE: Final = {
 class Formula:
     """One interned LTL formula node. Build it with the constructors, never directly."""
 
-    __slots__ = ("__weakref__", "_entails", "_progress", "args", "id", "mask", "name", "op", "text")
+    __slots__ = ("__weakref__", "_entails", "_progress", "_sort_key", "args", "cosafe", "id",
+                 "idle", "mask", "name", "needs", "now", "op", "support", "text")
 
     op: str
     args: tuple[Formula, ...]
     name: str | None
     text: str
     id: int
-    mask: int  # one bit per proposition that occurs: a quick test for shared propositions
+    # Structural facts, computed once when the formula is interned (``lotus.ltl.facts``); the
+    # masks have one bit per proposition (bits are per process, like ids).
+    mask: int  # the propositions that occur
+    needs: int  # what every syntactic proof of ``a ⊨ self`` must find in ``a``
+    now: int  # a proposition of these must hold now, or the next step is FALSE (0: none)
+    support: int  # those that can change the next step alone (single-proposition labels)
+    cosafe: bool  # syntactically co-safe
+    idle: bool  # shown: progress(self, {}) is self
     _progress: dict
     _entails: dict
 
@@ -80,6 +91,9 @@ class Formula:
 
 
 _table: dict[tuple, Formula] = {}
+# Junction operands are sorted literals first, then junctions, then temporal operators, each
+# group by text: ``F ((a | b) & F c)``.
+_SORT_RANK: Final = {PROP: 0, NOT: 0, OR: 1, AND: 1}
 _by_id: list[Formula] = []
 _proposition_bits: dict[str, int] = {}
 
@@ -103,6 +117,13 @@ def _intern(op: str, args: tuple[Formula, ...], name: str | None) -> Formula:
         for child in args:
             mask |= child.mask
     setter(node, "mask", mask)
+    needs, now, support, cosafe, idle = facts.of(op, args, mask)
+    setter(node, "idle", idle)
+    setter(node, "needs", needs)
+    setter(node, "now", now)
+    setter(node, "support", support)
+    setter(node, "cosafe", cosafe)
+    setter(node, "_sort_key", (_SORT_RANK.get(op, 2), node.text))
     setter(node, "_progress", {})
     setter(node, "_entails", {})
     _table[key] = node
@@ -159,6 +180,9 @@ FALSE: Final = _intern(FALSE_OP, (), None)
 
 def prop(name: str) -> Formula:
     """The atomic proposition ``name`` (lower-case: ``[a-z][a-z0-9_]*``)."""
+    found = _table.get((PROP, name))  # samplers build thousands of tasks: skip the name check
+    if found is not None:
+        return found
     if not _is_prop_name(name):
         raise ValueError(
             f"invalid proposition name {name!r}: propositions match [a-z][a-z0-9_]* "
@@ -220,14 +244,19 @@ def Implies(left: Formula, right: Formula) -> Formula:
 
 
 def And(*operands: Formula) -> Formula:
-    return _junction(AND, operands)
+    return junction(AND, operands)
 
 
 def Or(*operands: Formula) -> Formula:
-    return _junction(OR, operands)
+    return junction(OR, operands)
 
 
-def _junction(op: str, operands: Iterable[Formula]) -> Formula:
+def junction(op: str, operands: Iterable[Formula],
+             survivors: tuple[Formula, ...] = ()) -> Formula:
+    """``And``/``Or`` (``op`` AND or OR) of ``operands``, told which of them already survived
+    absorption together: ``survivors`` are the operands of an existing junction of the same
+    ``op`` (progression passes the formula it progresses), so only pairs with a new operand
+    need the entailment check. The result is the same formula as without the hint."""
     # For AND the absorbing constant ("zero") is FALSE and the neutral one ("unit") is TRUE.
     zero, unit = (FALSE, TRUE) if op == AND else (TRUE, FALSE)
     flat: dict[Formula, None] = {}  # insertion-ordered set
@@ -236,49 +265,51 @@ def _junction(op: str, operands: Iterable[Formula]) -> Formula:
             return zero
         if f is unit:
             continue
-        for g in f.args if f.op == op else (f,):
-            flat[g] = None
-    if not flat:
-        return unit
+        if f.op == op:
+            for g in f.args:
+                flat[g] = None
+        else:
+            flat[f] = None
+    if len(flat) < 2:
+        return next(iter(flat)) if flat else unit
     # A canonical order, so ``a & b`` and ``b & a`` are one formula; propositions read first.
-    items = sorted(flat, key=_canonical_key)
+    items = sorted(flat, key=_SORT_KEY)
     for f in items:
         if f.op == NOT and f.args[0] in flat:  # p & !p = false, p | !p = true
             return zero
-    if len(items) == 1:
-        return items[0]
     # Seen before: its operands survived absorption then, so they do now.
     found = _table.get((op, *items))
     if found is not None:
         return found
-    items = _absorb(op, items)
+    items = _absorb(op, items, survivors)
     if len(items) == 1:
         return items[0]
     return _intern(op, tuple(items), None)
 
 
-_SORT_RANK: Final = {PROP: 0, NOT: 0, OR: 1, AND: 1}
+# The key is computed once per formula (``_intern``): sorting runs on every junction built.
+_SORT_KEY: Final = attrgetter("_sort_key")
 
 
-def _canonical_key(f: Formula) -> tuple[int, str]:
-    # Literals first, then junctions, then temporal operators: ``F ((a | b) & F c)``.
-    return (_SORT_RANK.get(f.op, 2), f.text)
-
-
-def _absorb(op: str, items: list[Formula]) -> list[Formula]:
+def _absorb(op: str, items: list[Formula], survivors: tuple[Formula, ...] = ()) -> list[Formula]:
     """Drop operands made redundant by another one.
 
     In a conjunction a conjunct implied by another conjunct adds nothing; in a disjunction a
     disjunct that implies another disjunct adds nothing. ``entails`` is a sound but incomplete
-    syntactic check, so this never changes the meaning of the formula.
+    syntactic check, so this never changes the meaning of the formula. Two ``survivors`` (see
+    ``junction``) were both kept once, so neither makes the other redundant now.
     """
+    old = [f in survivors for f in items] if survivors else [False] * len(items)
     kept: list[Formula] = []
     for i, f in enumerate(items):
         redundant = False
         for j, g in enumerate(items):
-            if i == j:
+            if i == j or (old[i] and old[j]):
                 continue
             weaker, stronger = (f, g) if op == AND else (g, f)
+            # entails' own first test, here to save the call on the pairs it rejects at once.
+            if weaker.needs & ~stronger.mask or not weaker.mask & stronger.mask:
+                continue
             # Of two equivalent operands (mutual entailment) only the first is kept.
             if entails(stronger, weaker) and not (entails(weaker, stronger) and i < j):
                 redundant = True
@@ -307,3 +338,10 @@ BUILDERS: Final = {
 
 # Imported last: ``entailment`` needs the names above, and ``_absorb`` needs ``entails``.
 from lotus.ltl.entailment import entails  # noqa: E402
+
+__all__ = [
+    "ALWAYS", "AND", "BUILDERS", "EVENTUALLY", "FALSE", "FALSE_OP", "NEXT", "NOT", "OPERATORS",
+    "OR", "PROP", "TRUE", "TRUE_OP", "UNARY_OPERATORS", "UNTIL", "Always", "And", "Eventually",
+    "Formula", "Implies", "Next", "Not", "Or", "Until", "formula_by_id", "interned_count",
+    "junction", "prop",
+]

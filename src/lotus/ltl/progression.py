@@ -27,6 +27,7 @@ from lotus.ltl.formula import (
     Formula,
     Not,
     Or,
+    junction,
 )
 
 Label = frozenset[str]
@@ -43,6 +44,10 @@ def progress(formula: Formula, true_props: Iterable[str]) -> Formula:
         label = frozenset((true_props,))
     else:
         label = frozenset(true_props)
+    return _cached(formula, label)
+
+
+def _cached(formula: Formula, label: Label) -> Formula:
     cache = formula._progress
     found = cache.get(label)
     if found is None:
@@ -66,20 +71,36 @@ def _progress(f: Formula, label: Label) -> Formula:
     if op in (TRUE_OP, FALSE_OP):
         return f
     if op == NOT:
-        return Not(progress(f.args[0], label))
-    if op == AND:
-        return And(*(progress(g, label) for g in f.args))
-    if op == OR:
-        return Or(*(progress(g, label) for g in f.args))
+        return Not(_cached(f.args[0], label))
+    if op in (AND, OR):
+        # Literals sort first, so in ``a & F (b & ...)`` a FALSE ``a`` ends the step before the
+        # rest of the sequence is walked.
+        zero = FALSE if op == AND else TRUE
+        parts = []
+        for g in f.args:
+            now = _cached(g, label)
+            if now is zero:
+                return zero
+            parts.append(now)
+        # f's operands survived absorption together: only the progressed ones need checking.
+        return junction(op, parts, f.args)
     if op == NEXT:
         return f.args[0]
+    # The common outcomes (the operand decided, the task unchanged) skip the junction call.
     if op == EVENTUALLY:
-        return Or(progress(f.args[0], label), f)
+        now = _cached(f.args[0], label)
+        return f if now is FALSE else now if now is TRUE else Or(now, f)
     if op == ALWAYS:
-        return And(progress(f.args[0], label), f)
+        now = _cached(f.args[0], label)
+        return f if now is TRUE else now if now is FALSE else And(now, f)
     if op == UNTIL:
         left, right = f.args
-        return Or(progress(right, label), And(progress(left, label), f))
+        now = _cached(right, label)
+        if now is TRUE:
+            return TRUE
+        hold = _cached(left, label)
+        rest = f if hold is TRUE else FALSE if hold is FALSE else And(hold, f)
+        return rest if now is FALSE else Or(now, rest)
     raise AssertionError(f"unknown operator {op!r}")  # unreachable: constructors fix the set
 
 

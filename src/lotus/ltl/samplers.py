@@ -152,6 +152,8 @@ class EventuallySampler(TaskSampler):
         self.depths = (min_depth, max_depth)
         self.conjuncts = (min_conjuncts, max_conjuncts)
         self.disjunction_prob = float(disjunction_prob)
+        # The propositions a step may use after each possible previous step (drawn from often).
+        self._populations: dict[Step, list[str]] = {}
 
     def plan(self, rng: np.random.Generator) -> tuple[tuple[Step, ...], ...]:
         """The drawn structure: per conjunct, its steps in the order they must happen."""
@@ -161,8 +163,11 @@ class EventuallySampler(TaskSampler):
     def _sequence(self, rng: np.random.Generator) -> tuple[Step, ...]:
         steps: list[Step] = []
         last: Step = ()
+        populations = self.__dict__.setdefault("_populations", {})  # (pickles from before it)
         for _ in range(_uniform(rng, *self.depths)):
-            population = [p for p in self.propositions if p not in last]
+            population = populations.get(last)
+            if population is None:
+                population = populations[last] = [p for p in self.propositions if p not in last]
             # The len check only matters with 3 propositions, where LTL2Action would crash.
             two = self.disjunction_prob > 0 and rng.random() < self.disjunction_prob
             if two and len(population) >= 2:
@@ -175,17 +180,30 @@ class EventuallySampler(TaskSampler):
 
     @staticmethod
     def build(plan: Sequence[Sequence[Step]]) -> Formula:
-        sequences = []
-        for steps in plan:
-            task = None
-            for step in reversed(steps):
-                term = Or(*(prop(p) for p in step))
-                task = Eventually(term if task is None else And(term, task))
-            sequences.append(task)
-        return And(*sequences)
+        return And(*map(_sequence_formula, plan))
 
     def sample(self, rng: np.random.Generator) -> Formula:
         return self.build(self.plan(rng))
+
+
+# Sequences are built from their last step outwards, so their suffixes repeat from task to task;
+# remembering them skips most constructor calls of a fresh task (issue 3). Bounded: a long run
+# over random tasks draws millions of distinct sequences, and most are never drawn again.
+_SEQUENCE_MEMO: dict[tuple[Step, ...], Formula] = {}
+_SEQUENCE_MEMO_SIZE = 1 << 17
+
+
+def _sequence_formula(steps: Sequence[Step]) -> Formula:
+    """``F (t1 & F (t2 & ... F tn))`` for the steps ``t1 .. tn`` (each the ``|`` of its names)."""
+    steps = tuple(steps)
+    found = _SEQUENCE_MEMO.get(steps)
+    if found is None:
+        term = Or(*(prop(p) for p in steps[0]))
+        found = Eventually(And(term, _sequence_formula(steps[1:])) if len(steps) > 1 else term)
+        if len(_SEQUENCE_MEMO) >= _SEQUENCE_MEMO_SIZE:
+            _SEQUENCE_MEMO.clear()
+        _SEQUENCE_MEMO[steps] = found
+    return found
 
 
 class SequenceSampler(EventuallySampler):
