@@ -259,3 +259,38 @@ def test_batched_world_observes_subsets():
     assert np.array_equal(world.observe(np.array([2, 0])), full[[2, 0]])
     _, _, _, labels = world.step_world(np.array([RIGHT, UP, UP, DOWN]))
     assert [world.label_sets[k] for k in labels] == [{"b"}, frozenset(), frozenset(), frozenset()]
+
+
+def test_both_map_draws_are_uniform_over_valid_maps():
+    """Half the free cells lettered (LTL2Action's 24 on 7x7) takes the coin-per-cell path, any
+    other count the random-key path: on a 3x3 torus with 4 letters both must give every valid
+    placement of the letters with the same frequency (and only valid ones)."""
+    from lotus.envs.maps import is_valid_map
+
+    letters = [0, 0, 1, 2]  # the letter multiset matters too: a twice
+    sampler = MapSampler(3, letters, empty=3)
+    counts = {}
+    for path in (sampler._refill_by_coins, sampler._refill_by_keys):
+        queue: list[np.ndarray] = []
+        rng = np.random.default_rng(11)
+        while len(queue) < 24_000:
+            path([rng], [queue])
+        seen = Counter(tuple(int(c) for c in grid) for grid in queue[:24_000])
+        assert all(is_valid_map(np.array(k), 3, 3) for k in seen)
+        assert all(Counter(k)[0] == 2 and Counter(k)[3] == 5 for k in seen)
+        counts[path.__name__] = seen
+    coins, keys = counts.values()
+    assert set(coins) == set(keys)  # the same support, every valid map reached
+    expected = 24_000 / len(coins)
+    for seen in (coins, keys):  # each map within 5 standard deviations of uniform
+        assert max(abs(c - expected) for c in seen.values()) < 5 * expected ** 0.5
+
+
+def test_the_fixed_map_of_the_published_preset_never_changes():
+    """Every fixed-map result (the LetterWorld preset's world, map_seed 0) is on this map; a
+    change to the map draw must not move it."""
+    from lotus.envs.maps import format_grid
+
+    world = LetterWorldVec(1, fixed_map=True)
+    assert format_grid(world.layout.fixed_grid, 7, world.propositions) == [
+        ".j..l.b", ".....cg", ".lkkhi.", ".ij.d.g", ".f....b", ".ed.eca", ".af.h.."]

@@ -55,10 +55,15 @@ class LetterWorldLayout:
             self.fixed_grid: np.ndarray | None = parse_grid(grid, self.propositions)
             size = round(len(self.fixed_grid) ** 0.5)
         self.size = size
-        self.sampler = MapSampler(size, [self.propositions.index(c) for c in letters], self.empty)
-        if grid is None:
-            self.fixed_grid = (self.sampler.draw([np.random.default_rng(map_seed)], [[]])[0]
-                               if fixed_map else None)
+        letter_ids = [self.propositions.index(c) for c in letters]
+        self.sampler = MapSampler(size, letter_ids, self.empty)
+        if grid is None and fixed_map:
+            # The fixed map keeps the random-key draw it had before the faster per-episode draw,
+            # so fixed-map results from either side of that change are on the same world.
+            keys = MapSampler(size, letter_ids, self.empty, coins=False)
+            self.fixed_grid = keys.draw([np.random.default_rng(map_seed)], [[]])[0]
+        elif grid is None:
+            self.fixed_grid = None
         self.encoder = GridEncoder(size, n_props, agent_centric)
         moves = np.asarray(MOVES, dtype=np.int64)
         self.move_rows, self.move_cols = moves[:, 0], moves[:, 1]

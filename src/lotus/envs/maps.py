@@ -103,7 +103,8 @@ class MapSampler:
     alike see the same maps, however many other envs share the batch.
     """
 
-    def __init__(self, size: int, letters: Sequence[int], empty: int, block: int = 256) -> None:
+    def __init__(self, size: int, letters: Sequence[int], empty: int, block: int = 256,
+                 coins: bool = True) -> None:
         self.size = size
         self.cells = size * size
         self.letters = np.asarray(letters, dtype=np.int64)
@@ -113,6 +114,8 @@ class MapSampler:
             raise ValueError(f"{len(self.letters)} letters do not fit on a {size}x{size} map "
                              "(the start cell stays empty)")
         self._boards = _boards(size)
+        # Letters on exactly half the free cells: one coin per cell (``_refill_by_coins``).
+        self.coins = coins and 2 * len(self.letters) == self.cells - 1
 
     def draw(self, rngs: Sequence[np.random.Generator],
              queues: Sequence[list[np.ndarray]]) -> np.ndarray:
@@ -132,6 +135,14 @@ class MapSampler:
 
     def _refill(self, rngs: Sequence[np.random.Generator],
                 queues: Sequence[list[np.ndarray]]) -> None:
+        if self.coins:
+            self._refill_by_coins(rngs, queues)
+        else:
+            self._refill_by_keys(rngs, queues)
+
+    def _refill_by_keys(self, rngs: Sequence[np.random.Generator],
+                        queues: Sequence[list[np.ndarray]]) -> None:
+        """Any number of letters: random keys per cell, the ``n`` smallest hold letters."""
         n = len(self.letters)
         # float32 keys are half the cost of float64; a tie at the cut is rejected below, so the
         # occupied set stays exactly uniform.
@@ -152,6 +163,28 @@ class MapSampler:
                 order = np.argsort(keys[r], kind="stable")[:n] + 1
                 grid = np.full(self.cells, self.empty, dtype=np.int64)
                 grid[order] = self.letters
+                queue.append(grid)
+
+    def _refill_by_coins(self, rngs: Sequence[np.random.Generator],
+                         queues: Sequence[list[np.ndarray]]) -> None:
+        """Letters on exactly half the free cells (LTL2Action's 24 on 7x7): a fair coin per cell
+        is one random uint64 per candidate, and those with ``n`` heads are uniform among the
+        placements of ``n`` letters. The validity search costs a loop of numpy calls however
+        many boards it checks, so each stream draws many candidates at once (~50 maps)."""
+        n, free = len(self.letters), self.cells - 1
+        raw = [rng.integers(0, 1 << free, size=128 * self.block, dtype=np.uint64)
+               for rng in rngs]
+        boards = [r[np.bitwise_count(r) == n] << _ONE for r in raw]  # cell 0 (start) stays empty
+        ok = self._boards.valid(np.concatenate(boards))
+        start = 0
+        for rng, queue, mine in zip(rngs, queues, boards, strict=True):
+            good = mine[ok[start:start + len(mine)]]
+            start += len(mine)
+            bits = np.unpackbits(good.view(np.uint8).reshape(-1, 8), axis=1, bitorder="little")
+            for cells in bits[:, : self.cells].astype(bool):
+                grid = np.full(self.cells, self.empty, dtype=np.int64)
+                # A fixed order of the cells with a uniform permutation of the letters.
+                grid[cells] = self.letters[rng.permutation(n)]
                 queue.append(grid)
 
 

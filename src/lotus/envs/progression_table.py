@@ -42,9 +42,8 @@ class ProgressionTable:
         # False: group labels by their restriction to the formula only (the reference grouping).
         self.share_single_labels = share_single_labels
         self.progressions = 0  # how many progressions the table has computed (a statistic)
-        # key -> (group number per label id, per group its label ids and the label to progress)
-        self._group_cache: dict[tuple[bool, int], tuple[np.ndarray, list[tuple[np.ndarray,
-                                                                          frozenset[str]]]]] = {}
+        # key -> _groups(formula) for the formulas with that key (see _groups)
+        self._group_cache: dict[tuple[bool, int], tuple] = {}
         self._label_masks: list[int] = []
         self._single = True  # every label holds at most one proposition
         self._reset_storage(64)
@@ -75,6 +74,10 @@ class ProgressionTable:
         self._state_of[formula] = state
         self.ids[state] = formula.id
         self.outcome[state] = 1.0 if formula is TRUE else -1.0 if formula is FALSE else 0.0
+        if formula.idle and len(self.label_sets):  # filled now: most steps have nothing true
+            quiet = self._groups(formula)[2]
+            if quiet is not None:
+                self.next[state, quiet] = state
         return state
 
     def step(self, states: np.ndarray, labels: np.ndarray) -> np.ndarray:
@@ -92,7 +95,7 @@ class ProgressionTable:
 
     def _fill(self, state: int, label: int) -> None:
         formula = self._formulas[state]
-        numbers, groups = self._groups(formula)
+        numbers, groups, _ = self._groups(formula)
         members, representative = groups[numbers[label]]
         if formula.idle and not representative:  # a step with nothing true changes nothing
             self.next[state, members] = state
@@ -101,9 +104,11 @@ class ProgressionTable:
         self.progressions += 1
 
     def _groups(self, formula: Formula) -> tuple[np.ndarray, list[tuple[np.ndarray,
-                                                                       frozenset[str]]]]:
-        """Label ids numbered by group (equal numbers progress ``formula`` alike), and each
-        group's label ids with the label to progress it by (the smallest that acts alike)."""
+                                                                       frozenset[str]]],
+                                                  np.ndarray | None]:
+        """Label ids numbered by group (equal numbers progress ``formula`` alike); each group's
+        label ids with the label to progress it by (the smallest that acts alike); the ids of
+        the group that acts like the empty label (None if there is none)."""
         if len(self._label_masks) != len(self.label_sets):
             self._label_masks = [_mask(s) for s in self.label_sets]
             self._single = (self.share_single_labels
@@ -118,7 +123,9 @@ class ProgressionTable:
                             for names, mask in zip(self.label_sets, self._label_masks,
                                                    strict=True)], dtype=np.int64)
             groups = [(np.flatnonzero(ids == g), names) for names, g in numbers.items()]
-            found = self._group_cache[key] = (ids, groups)
+            empty = numbers.get(frozenset())
+            found = self._group_cache[key] = (ids, groups,
+                                              None if empty is None else groups[empty][0])
         return found
 
     def compact(self, live: np.ndarray) -> np.ndarray:
