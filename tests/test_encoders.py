@@ -520,3 +520,4 @@ def test_mean_readout_refuses_the_dag() -> None:
     with pytest.raises(ValueError, match="mean read-out needs the tree batch"):
         graph_readout(torch.zeros(3, 2), dag_inputs(FORMULAS[:2], VOCAB), "mean")
     assert enc(dag_inputs(FORMULAS[:2], VOCAB)).shape == (2, 32)
+

@@ -242,9 +242,10 @@ def test_lotus_default_does_not_collapse_the_task_embeddings(tmp_path):
     # the all-equal latent the loss's fixed point, and the encoder (trained by TLPG + bisimulation
     # only) maps every task to nearly the same point within a few updates. The default compares
     # distances and targets at a comparable (batch) scale, which cannot shrink the whole space.
-    # Measured (seed 1, 9 updates): absolute 0.99 -> 0.12, batch 0.99 -> 0.51. The batch scale
-    # still pulls most tasks together over a longer run (collapse-fix.md); this guards the
-    # whole-space collapse only.
+    # Measured (seed 1, 9 updates, after/before): session 2, absolute 0.99 -> 0.12 and batch
+    # 0.99 -> 0.51; session 3 (the coin-per-cell map draw), absolute 0.14 and batch 0.38 (seed 2:
+    # 0.05 and 0.35). The batch scale still pulls most tasks together over a longer run
+    # (collapse-fix.md); this guards the whole-space collapse only.
     updates, ppo = 9, {"epochs": 4}
     before, after = _task_spread_along_training(tiny(tmp_path / "d", "lotus", ppo=ppo), updates)
     assert after > 0.3 * before, (before, after)

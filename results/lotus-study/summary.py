@@ -2,10 +2,13 @@
 
     .venv/bin/python results/lotus-study/summary.py results/sweep-letterworld \
         results/lotus-study/tlpg results/lotus-study/all > results/lotus-study/summary.md
+    .venv/bin/python results/lotus-study/summary.py --min-frames 1000000 \
+        results/sweep-letterworld-1m > results/sweep-letterworld-1m/summary.md
 
 Per method and task type, over seeds: frames until the training success rate (the logger's mean
 over the last 100 episodes) first reaches 0.5 and 0.9, the final training success rate, and the
-evaluation success rate on each split (100 episodes per seed).
+evaluation success rate on each split (100 episodes per seed). ``--min-frames N`` keeps only runs
+done at N frames or more (a sweep being continued to a larger budget holds both).
 """
 
 from __future__ import annotations
@@ -17,20 +20,22 @@ from pathlib import Path
 
 import numpy as np
 
-METHODS = {"rgtn": "RGTN", "tlpg": "TLPG", "lotus": "LOTUS", "lotus-rlgrad": "LOTUS + RL grad"}
+METHODS = {"rgtn": "RGTN", "tlpg": "TLPG", "lotus": "LOTUS", "lotus-rlgrad": "LOTUS + RL grad",
+           "none": "No LTL"}
 TYPES = {"avoidance": "Avoidance (Until_1_3_1_2)",
          "partially_ordered": "Partially-ordered (Eventually_1_5_1_4)"}
 SPLITS = ("iid", "depth", "conjuncts")
 
 
-def runs(folders: list[Path]) -> dict[tuple[str, str], list[Path]]:
+def runs(folders: list[Path], min_frames: int = 0) -> dict[tuple[str, str], list[Path]]:
     found: dict[tuple[str, str], list[Path]] = {}
     for folder in folders:
         for record_path in sorted((folder / "runs").glob("*/run.json")):
             record = json.loads(record_path.read_text())
             method = record["encoder"] + ("" if record["variant"] == "default"
                                           else f"-{record['variant']}")
-            if method in METHODS and record["status"] == "done":
+            if (method in METHODS and record["status"] == "done"
+                    and record.get("frames", 0) >= min_frames):
                 found.setdefault((method, record["task_type"]), []).append(record_path.parent)
     return found
 
@@ -55,8 +60,11 @@ def frames_cell(values: list[float | None]) -> str:
     return f"{np.mean(reached) / 1000:.0f}k ({len(reached)}/{len(values)} seeds)"
 
 
-def main(folders: list[str]) -> None:
-    table = runs([Path(f) for f in folders])
+def main(argv: list[str]) -> None:
+    min_frames = 0
+    if argv[:1] == ["--min-frames"]:
+        min_frames, argv = int(float(argv[1])), argv[2:]
+    table = runs([Path(f) for f in argv], min_frames)
     for task_type, title in TYPES.items():
         print(f"\n### {title}\n")
         print("| method | seeds | frames to 0.5 | frames to 0.9 | final train success | "

@@ -181,11 +181,19 @@ class RGTN(TaskEncoder):
         h = self.embed(inputs.x)
         if (self.lean and inputs.children is not None
                 and all(rgtn_lean.supports(layer) for layer in self.layers)):
-            plan = rgtn_lean.lean_plan(self.layers[0], edge_slots(inputs.children, h.dtype))
+            children, roots, rows = inputs.children, inputs.roots, [None] * len(self.layers)
+            if self.readout_kind == "root":  # each layer only where the read-out needs it
+                order, within = rgtn_lean.depth_order(children, roots, len(self.layers))
+                children, roots = rgtn_lean.reorder(children, roots, order)
+                h = h.index_select(0, order)
+                rows = within[::-1]  # layer l runs on the nodes within depth - l of a root
+            plan = rgtn_lean.lean_plan(self.layers[0], edge_slots(children, h.dtype))
             weights = rgtn_lean.lean_weights(self.layers)
-            for layer, w in zip(self.layers, weights, strict=True):
-                h = rgtn_lean.lean_layer(layer, h, plan, w)
-            return self.out(graph_readout(self.norm_out(h), inputs, self.readout_kind))
+            for layer, w, n in zip(self.layers, weights, rows, strict=True):
+                h = rgtn_lean.lean_layer(layer, h, plan, w, n)
+            h = self.norm_out(h)
+            return self.out(h[roots] if self.readout_kind == "root"
+                            else graph_readout(h, inputs, self.readout_kind))
         all_edges = complete_graph_edges(inputs.node_graph) if self.mha_kind == "all" else None
         groups = (type_groups(inputs.edge_type, inputs.node_graph[inputs.edge_index[1]],
                               self.num_edge_types) if self.type_groups else None)

@@ -141,12 +141,55 @@ def lean_weights(layers: Sequence[RGTLayer]) -> list[LeanWeights]:
                                                   w_msg.unbind(0), strict=True)]
 
 
-def lean_layer(layer: RGTLayer, h: Tensor, plan: LeanPlan, weights: LeanWeights) -> Tensor:
-    """``layer(h)`` on slots: the same result as ``RGTLayer.forward``."""
-    n, c = h.shape
+def depth_order(children: Tensor, roots: Tensor, depth: int) -> tuple[Tensor, list[int]]:
+    """The nodes sorted by their distance from the nearest root, capped at ``depth``, and for
+    each ``d < depth`` how many nodes lie within ``d``.
+
+    With messages child -> parent and a root read-out after ``depth`` layers, layer ``l`` (from
+    1) only matters at nodes within ``depth - l`` of a root: the roots alone in the last layer.
+    In this order they are a prefix, so each layer runs on fewer rows (about 0.6-0.75 of the
+    node-layers on PPO minibatches of LetterWorld tasks) and computes the same read-out.
+    """
+    n = children.shape[0]
+    dist = torch.full((n,), depth, dtype=torch.long, device=children.device)
+    dist[roots] = 0
+    current = roots
+    for d in range(1, depth):
+        kids = children.index_select(0, current).reshape(-1)
+        kids = kids[kids >= 0]
+        kids = kids[dist.index_select(0, kids) > d].unique()
+        if kids.numel() == 0:
+            break
+        dist[kids] = d
+        current = kids
+    order = torch.argsort(dist, stable=True)
+    within = torch.bincount(dist, minlength=depth + 1).cumsum(0)[:depth]
+    return order, within.tolist()
+
+
+def reorder(children: Tensor, roots: Tensor, order: Tensor) -> tuple[Tensor, Tensor]:
+    """``children`` and ``roots`` renumbered for the nodes taken in ``order``."""
+    inverse = torch.empty_like(order)
+    inverse[order] = torch.arange(order.shape[0], device=order.device)
+    kids = children.index_select(0, order)
+    kids = torch.where(kids >= 0, inverse[kids.clamp_min(0)], kids)
+    return kids, inverse[roots]
+
+
+def lean_layer(layer: RGTLayer, h: Tensor, plan: LeanPlan, weights: LeanWeights,
+               rows: int | None = None) -> Tensor:
+    """``layer(h)`` on slots: the same result as ``RGTLayer.forward``, for the first ``rows``
+    nodes (all by default); their sources must be among the rows of ``h``."""
+    m, c = h.shape
+    n = m if rows is None else rows
     x = F.layer_norm(h, (c,), layer.norm_attn.weight, layer.norm_attn.bias, layer.norm_attn.eps)
-    projected = F.linear(x, weights.w_in, weights.b_in)
-    sources = x.index_select(0, plan.src).view(n, 3, c)  # each slot's source input x_u
+    projected = F.linear(x[:n], weights.w_in, weights.b_in)
+    sources = x.index_select(0, plan.src[: 3 * n]).view(n, 3, c)  # each slot's source input x_u
+    if n < m:
+        plan = plan._replace(score_index=None if plan.score_index is None
+                             else plan.score_index[:n], bias=plan.bias[:n],
+                             type_weight=None if plan.type_weight is None
+                             else plan.type_weight[:n])
     if plan.score_index is not None:
         queries, w0x = projected.split([projected.shape[1] - c, c], 1)
         scores = torch.bmm(sources, queries.view(n, c, -1))  # [n, 3, query columns]
@@ -162,7 +205,7 @@ def lean_layer(layer: RGTLayer, h: Tensor, plan: LeanPlan, weights: LeanWeights)
         weights_ = plan.type_weight
     sums = torch.bmm(weights_.transpose(1, 2).contiguous(), sources).view(n, -1)
     update = torch.relu(torch.addmm(w0x, sums, weights.w_msg.t()))
-    h = h + update if layer.residual else update
+    h = h[:n] + update if layer.residual else update
     lin1, _, lin2 = layer.mlp
     y = F.layer_norm(h, (c,), layer.norm_mlp.weight, layer.norm_mlp.bias, layer.norm_mlp.eps)
     update = F.linear(F.gelu(F.linear(y, lin1.weight, lin1.bias)), lin2.weight, lin2.bias)
