@@ -521,3 +521,21 @@ def test_mean_readout_refuses_the_dag() -> None:
         graph_readout(torch.zeros(3, 2), dag_inputs(FORMULAS[:2], VOCAB), "mean")
     assert enc(dag_inputs(FORMULAS[:2], VOCAB)).shape == (2, 32)
 
+
+def test_depth_order_puts_each_layers_nodes_first() -> None:
+    """RGTN's lean layers run layer l on the nodes within depth - l of a root: sorted by that
+    distance they are a prefix, the roots alone for the last layer, and nodes deeper than the
+    layers reach are left out of every layer but the embedding."""
+    from lotus.encoders.rgtn_lean import depth_order, reorder
+
+    deep = parse("F (a & F (b & F (c & F (d & F (e & F f)))))")  # 12 nodes in a chain
+    formulas = [deep, parse("F a"), parse("!b U c")]
+    inputs = dag_inputs(formulas, VOCAB)
+    order, within = depth_order(inputs.children, inputs.roots, depth=3)
+    children, roots = reorder(inputs.children, inputs.roots, order)
+    assert sorted(roots.tolist()) == [0, 1, 2] and within[0] == 3
+    assert within == sorted(within) and within[-1] < inputs.num_nodes  # the chain's tail is cut
+    for d in range(1, 3):  # children of the nodes within d - 1 lie within d
+        kids = children[: within[d - 1]].reshape(-1)
+        assert int(kids[kids >= 0].max()) < within[d]
+
