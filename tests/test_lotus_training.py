@@ -402,3 +402,24 @@ def test_resolved_config_round_trips_through_the_run_folder(tmp_path):
     loaded = lotus.api.load(tmp_path / "r")
     assert loaded.agent.representation.config == run.agent.representation.config
     assert loaded.agent.representation.config.sample_at_eval
+
+
+def test_tanh_mean_squash_bounds_what_every_lotus_loss_and_head_sees(tmp_path):
+    """``representation.mean_squash=tanh``: ψ̂ = tanh(encoder output) in rollouts, minibatches
+    and evaluation; the rollout's stored samples sit within noise of that bounded mean, and a
+    real update runs and still trains the encoder (the gradient passes through the tanh)."""
+    cfg = tiny(tmp_path / "t", "lotus", representation={"mean_squash": "tanh"})
+    agent, ppo = lotus_ppo(cfg)
+    ppo.collect()
+    ids = ppo.buffer.tasks[0]
+    raw = agent.encoder.encode_ids(ids).detach()
+    mean = agent.embed_tasks(ids).detach()
+    torch.testing.assert_close(mean, torch.tanh(raw))
+    assert float(mean.abs().max()) < 1.0
+    psi = torch.as_tensor(ppo.buffer.extras["psi_pi"][0])
+    assert float((psi - mean).abs().max()) < 1.0  # samples are the bounded mean plus noise
+    before = [p.detach().clone() for p in agent.encoder.parameters()]
+    ppo.update()
+    assert any(not torch.equal(a, p) for a, p in zip(before, agent.encoder.parameters()))
+    with pytest.raises(ValueError, match="mean_squash"):
+        RepresentationConfig(mean_squash="sigmoid")

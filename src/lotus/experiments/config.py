@@ -69,6 +69,7 @@ class RepresentationSection:
     bisim_scale: str | None = None  # batch | absolute
     bisim_transition: str | None = None  # w2 | w2_l1
     sample_at_eval: bool | None = None
+    mean_squash: str | None = None  # none | tanh
 
     def given(self) -> dict[str, Any]:
         """The keys that were set (not ``null``)."""

@@ -129,6 +129,11 @@ class RepresentationHooks:
         agent.rollout_embedding = self.rollout_embedding
         agent.update_embedding = self.update_embedding
         agent.eval_embedding = self.eval_embedding
+        if self.representation.config.mean_squash == "tanh":
+            # ψ̂ = tanh(encoder output) wherever the agent embeds tasks (rollouts, minibatches,
+            # the critic's task choice), so every loss and the heads see the bounded mean.
+            encode = agent.embed_tasks
+            agent.embed_tasks = lambda task_ids: torch.tanh(encode(task_ids))
 
     def rollout_embedding(self, mean: torch.Tensor
                           ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:

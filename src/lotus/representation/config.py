@@ -28,6 +28,11 @@ The defaults are reasoned starting points, not measured optima (they are to be t
 - ``bisim_transition="w2"``: eq. (7)'s W₂ of P̂'s Gaussians (Euclidean); ``"w2_l1"`` sums the
   per-coordinate W₂ instead, the transition distance in the latent's own L1 ground metric.
 - ``sample_at_eval=False``: evaluate on the mean ψ̂ (the policy's mode).
+- ``mean_squash="none"``: ψ̂ is the encoder output. ``"tanh"`` bounds it to (-1, 1) per
+  dimension. Nothing else bounds ψ̂ under TLPG: its gradient on the mean is r̃·ε/ϱ, a random walk
+  wherever r̃ ≠ 0 is frequent (avoidance tasks: every violation is −1), and the batch-scaled
+  bisimulation loss is blind to scale. Measured on LetterWorld avoidance: mean |ψ̂|₁ 21 (RGTN)
+  vs 133-186 (LOTUS) at 151k frames and 2,660 at 1M (docs/results.md §2).
 """
 
 from __future__ import annotations
@@ -47,6 +52,7 @@ ROUTES: dict[str, frozenset[str]] = {
     "all": frozenset({"rl", "tlpg", "bisim"}),
 }
 BISIM_LATENTS = ("sample", "mean")
+MEAN_SQUASHES = ("none", "tanh")
 
 
 @dataclass
@@ -66,6 +72,7 @@ class RepresentationConfig:
     bisim_scale: str = "batch"  # batch | absolute
     bisim_transition: str = "w2"  # w2 | w2_l1
     sample_at_eval: bool = False
+    mean_squash: str = "none"  # none | tanh
 
     def __post_init__(self) -> None:
         _choice("encoder_grad", self.encoder_grad, list(ROUTES))
@@ -74,6 +81,7 @@ class RepresentationConfig:
         _choice("bisim_latent", self.bisim_latent, BISIM_LATENTS)
         _choice("bisim_scale", self.bisim_scale, SCALES)
         _choice("bisim_transition", self.bisim_transition, TRANSITIONS)
+        _choice("mean_squash", self.mean_squash, MEAN_SQUASHES)
         for name in ("tlpg_weight", "bisim_weight", "dynamics_weight"):
             if getattr(self, name) < 0:
                 raise ValueError(f"representation.{name}: must be >= 0, got {getattr(self, name)}")
