@@ -420,6 +420,7 @@ def test_tanh_mean_squash_bounds_what_every_lotus_loss_and_head_sees(tmp_path):
     assert float((psi - mean).abs().max()) < 1.0  # samples are the bounded mean plus noise
     before = [p.detach().clone() for p in agent.encoder.parameters()]
     ppo.update()
-    assert any(not torch.equal(a, p) for a, p in zip(before, agent.encoder.parameters()))
+    after = agent.encoder.parameters()
+    assert any(not torch.equal(a, p) for a, p in zip(before, after, strict=True))
     with pytest.raises(ValueError, match="mean_squash"):
         RepresentationConfig(mean_squash="sigmoid")

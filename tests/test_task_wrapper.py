@@ -354,3 +354,37 @@ def test_vec_env_accepts_any_batched_world():
     _, reward, terminated, *_ = envs.step(np.array([0, 1, 2]))
     _, reward, terminated, *_ = envs.step(np.array([1, 1, 1]))
     assert list(reward) == [1.0, 0.0, 0.0] and list(terminated) == [True, False, False]
+
+
+def test_envs_pickled_by_earlier_versions_still_load_and_run():
+    """Checkpoints pickle the batched env. Objects saved before session 3's speed work lack its
+    new attributes: the task check kept a set of seen tasks, the map sampler had no coin path,
+    the progression table no label-group settings. They must load, and the map sampler must go
+    on with its old draw (a resumed run keeps its map stream)."""
+    from lotus.envs.maps import MapSampler
+    from lotus.envs.tasks import TaskChecker
+
+    env = make_letterworld_task_vec(4, "Until_1_3_1_2")  # new maps: the sampler is used
+    env.reset(seed=0)
+    state = pickle.loads(pickle.dumps(env)).__dict__
+    checker, table = state["_check"], state["_table"]
+    old_checker = {k: v for k, v in checker.__dict__.items() if k != "_mask"} | {"_ok": set()}
+    revived = TaskChecker.__new__(TaskChecker)
+    revived.__setstate__(old_checker)
+    task = make_sampler("Until_1_3_1_2", PROPS).sample(np.random.default_rng(0))
+    assert revived(task) is task
+    old_table = {k: v for k, v in table.__dict__.items()
+                 if k not in ("share_single_labels", "progressions")}
+    revived_table = ProgressionTable.__new__(ProgressionTable)
+    revived_table.__setstate__(old_table)
+    assert revived_table.share_single_labels and revived_table.progressions == 0
+    sampler = env.world.layout.sampler
+    old_sampler = {k: v for k, v in sampler.__dict__.items() if k != "coins"}
+    revived_sampler = MapSampler.__new__(MapSampler)
+    revived_sampler.__setstate__(old_sampler)
+    assert revived_sampler.coins is False
+    keys = MapSampler(7, sampler.letters, sampler.empty, coins=False)
+    assert np.array_equal(revived_sampler.draw([np.random.default_rng(3)], [[]]),
+                          keys.draw([np.random.default_rng(3)], [[]]))
+    revived_env = pickle.loads(pickle.dumps(env))
+    revived_env.step(np.zeros(4, dtype=np.int64))

@@ -117,6 +117,12 @@ class MapSampler:
         # Letters on exactly half the free cells: one coin per cell (``_refill_by_coins``).
         self.coins = coins and 2 * len(self.letters) == self.cells - 1
 
+    def __setstate__(self, state: dict) -> None:
+        # Pickled before the coin path existed: keep drawing as it did, so a resumed run goes on
+        # with the same map stream.
+        state.setdefault("coins", False)
+        self.__dict__.update(state)
+
     def draw(self, rngs: Sequence[np.random.Generator],
              queues: Sequence[list[np.ndarray]]) -> np.ndarray:
         """One new map per (generator, queue) pair, as ``int64[len(rngs), cells]``."""

@@ -96,6 +96,12 @@ class TaskChecker:
     def __getstate__(self) -> dict:
         return {**self.__dict__, "_mask": None}
 
+    def __setstate__(self, state: dict) -> None:
+        # Checkpoints from before session 3 hold a set of checked tasks ("_ok") and no mask.
+        state.pop("_ok", None)
+        self.__dict__.update(state)
+        self._mask = None
+
 
 def task_rng(seed: int | None) -> np.random.Generator:
     """The generator of task draws for an env reset with ``seed`` (fresh entropy for None)."""
