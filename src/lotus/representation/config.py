@@ -32,7 +32,7 @@ The defaults are reasoned starting points, not measured optima (they are to be t
   dimension. Nothing else bounds ψ̂ under TLPG: its gradient on the mean is r̃·ε/ϱ, a random walk
   wherever r̃ ≠ 0 is frequent (avoidance tasks: every violation is −1), and the batch-scaled
   bisimulation loss is blind to scale. Measured on LetterWorld avoidance: mean |ψ̂|₁ 21 (RGTN)
-  vs 133-186 (LOTUS) at 151k frames and 2,660 at 1M (docs/results.md §2).
+  vs 135-187 (LOTUS) at 151k frames and 2,637 at 1M (docs/results.md §2).
 """
 
 from __future__ import annotations
