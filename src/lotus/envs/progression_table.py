@@ -20,7 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from lotus.ltl.formula import FALSE, TRUE, Formula, prop
+from lotus.ltl.formula import FALSE, TRUE, Formula, prop, propositions_mask
 from lotus.ltl.progression import progress
 
 UNKNOWN = -1
@@ -110,7 +110,7 @@ class ProgressionTable:
         label ids with the label to progress it by (the smallest that acts alike); the ids of
         the group that acts like the empty label (None if there is none)."""
         if len(self._label_masks) != len(self.label_sets):
-            self._label_masks = [_mask(s) for s in self.label_sets]
+            self._label_masks = [propositions_mask(s) for s in self.label_sets]
             self._single = (self.share_single_labels
                             and all(len(s) <= 1 for s in self.label_sets))
             self._group_cache.clear()
@@ -151,13 +151,6 @@ class ProgressionTable:
         self.next = grown
         self.ids = np.resize(self.ids, rows)
         self.outcome = np.resize(self.outcome, rows)
-
-
-def _mask(names: frozenset[str]) -> int:
-    out = 0
-    for name in names:
-        out |= prop(name).mask
-    return out
 
 
 def _restrict(names: frozenset[str], mask: int, relevant: int) -> frozenset[str]:

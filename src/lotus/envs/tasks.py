@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from lotus.ltl.analysis import non_cosafe_part, propositions
-from lotus.ltl.formula import Formula, prop
+from lotus.ltl.formula import Formula, propositions_mask
 from lotus.ltl.parser import parse
 from lotus.ltl.samplers import FixedTask, TaskSampler, make_sampler
 
@@ -84,17 +84,12 @@ class TaskChecker:
 
     def __call__(self, task: Formula) -> Formula:
         if self._mask is None:
-            self._mask = 0
-            for name in self.propositions:
-                self._mask |= prop(name).mask
+            self._mask = propositions_mask(self.propositions)
         # Fresh tasks are new formulas every episode: the O(1) facts decide, and only a task
         # that fails goes through check_task, which says why.
         if task.is_constant or not task.cosafe or task.mask & ~self._mask:
             check_task(task, self.propositions, self.env_name)
         return task
-
-    def __getstate__(self) -> dict:
-        return {**self.__dict__, "_mask": None}
 
     def __setstate__(self, state: dict) -> None:
         # Checkpoints from before session 3 hold a set of checked tasks ("_ok") and no mask.

@@ -51,10 +51,3 @@ def non_cosafe_part(formula: Formula) -> Formula | None:
 def is_cosafe(formula: Formula) -> bool:
     """True when ``formula`` is syntactically co-safe (see :func:`non_cosafe_part`)."""
     return formula.cosafe
-
-
-def single_label_support(formula: Formula) -> int:
-    """The propositions (a ``Formula.mask``) that can change ``formula``'s next progression when
-    they are the only true one: for every proposition ``x`` outside it,
-    ``progress(formula, {x}) is progress(formula, {})`` (see ``lotus.ltl.facts.support``)."""
-    return formula.support

@@ -191,6 +191,14 @@ def prop(name: str) -> Formula:
     return _intern(PROP, (), name)
 
 
+def propositions_mask(names: Iterable[str]) -> int:
+    """The ``Formula.mask`` bits of the propositions ``names`` (bits are per process)."""
+    out = 0
+    for name in names:
+        out |= prop(name).mask
+    return out
+
+
 def _is_prop_name(name: object) -> bool:
     # Operator names are refused too: they are tokens of the encoders' vocabulary.
     if not isinstance(name, str) or not name or name in OPERATORS:
@@ -343,5 +351,5 @@ __all__ = [
     "ALWAYS", "AND", "BUILDERS", "EVENTUALLY", "FALSE", "FALSE_OP", "NEXT", "NOT", "OPERATORS",
     "OR", "PROP", "TRUE", "TRUE_OP", "UNARY_OPERATORS", "UNTIL", "Always", "And", "Eventually",
     "Formula", "Implies", "Next", "Not", "Or", "Until", "formula_by_id", "interned_count",
-    "junction", "prop",
+    "junction", "prop", "propositions_mask",
 ]

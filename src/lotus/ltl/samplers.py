@@ -152,8 +152,6 @@ class EventuallySampler(TaskSampler):
         self.depths = (min_depth, max_depth)
         self.conjuncts = (min_conjuncts, max_conjuncts)
         self.disjunction_prob = float(disjunction_prob)
-        # The propositions a step may use after each possible previous step (drawn from often).
-        self._populations: dict[Step, list[str]] = {}
 
     def plan(self, rng: np.random.Generator) -> tuple[tuple[Step, ...], ...]:
         """The drawn structure: per conjunct, its steps in the order they must happen."""
@@ -163,7 +161,9 @@ class EventuallySampler(TaskSampler):
     def _sequence(self, rng: np.random.Generator) -> tuple[Step, ...]:
         steps: list[Step] = []
         last: Step = ()
-        populations = self.__dict__.setdefault("_populations", {})  # (pickles from before it)
+        # The propositions a step may use after each possible previous step, made on first use
+        # (so samplers pickled before this cache existed work too).
+        populations: dict[Step, list[str]] = self.__dict__.setdefault("_populations", {})
         for _ in range(_uniform(rng, *self.depths)):
             population = populations.get(last)
             if population is None:
