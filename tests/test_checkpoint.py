@@ -61,6 +61,24 @@ def test_resume_equals_uninterrupted_run(tmp_path):
     assert len(resumed.history) == 6
 
 
+def test_a_checkpoint_from_before_the_discounted_return_resumes(tmp_path):
+    full = train(small_config(tmp_path / "full"))
+    train(small_config(tmp_path / "cut"), stop_after=3)
+    path = tmp_path / "cut" / ckpt.CHECKPOINT
+    old = ckpt.load(path)  # as session 3 wrote them: no running sums, 3-tuple episodes
+    del old["episode_discounted"]
+    old["episodes"] = [e[:3] for e in old["episodes"]]
+    ckpt.save(path, old)
+    resumed = train(small_config(tmp_path / "cut"), resume=True)
+    assert_same_weights(full.agent.state_dict(), resumed.agent.state_dict())
+    before, after = rows(tmp_path / "full"), rows(tmp_path / "cut")
+    assert before[:3] == after[:3]
+    # Only the discounted return differs: unknown for the episodes under way at the cut.
+    strip = [{k: v for k, v in r.items() if k != "discounted_return"} for r in before]
+    assert strip == [{k: v for k, v in r.items() if k != "discounted_return"} for r in after]
+    assert after[-1]["discounted_return"] not in ("", "nan")
+
+
 def test_resume_in_a_new_process_is_bit_identical(tmp_path):
     full = train(small_config(tmp_path / "full"))
     train(small_config(tmp_path / "cut"), stop_after=2)

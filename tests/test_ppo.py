@@ -227,6 +227,50 @@ def test_continuous_actions(timeout_as_terminal):
     assert np.mean(returns[-3:]) > np.mean(returns[:3])
 
 
+class DiscountedReach(ReachTarget):
+    """ReachTarget that keeps, per finished episode, Σ_t γ^t r_t of the rewards it handed out."""
+
+    def __init__(self, gamma: float) -> None:
+        super().__init__()
+        self.gamma, self.finished = gamma, []
+        self.running = np.zeros(self.num_envs)
+
+    def step(self, actions):
+        t = self.t.copy()  # the step index of this reward, before the env counts it
+        out = super().step(actions)
+        self.running += self.gamma ** t * out[1]
+        for i in np.flatnonzero(out[3]).tolist():
+            self.finished.append(self.running[i])
+            self.running[i] = 0.0
+        return out
+
+
+def test_episodes_carry_their_discounted_return():
+    torch.manual_seed(0)
+    env = DiscountedReach(gamma=0.9)
+    agent = Agent((1,), env.single_action_space, encoders.make("none", Vocabulary(["a"])))
+    ppo = PPO(agent, env, PPOConfig(num_steps=20, batch_size=40, gamma=0.9))
+    ppo.reset()
+    episodes = ppo.collect() + ppo.collect()  # 40 steps: episodes cross the rollout boundary
+    assert len(episodes) == 4 * 5
+    np.testing.assert_allclose([e.discounted for e in episodes], env.finished, rtol=1e-5)
+    assert all(e.discounted > e.ret for e in episodes)  # negative rewards, discounted
+
+
+def test_letterworld_discounted_return_is_the_final_reward_discounted(tmp_path):
+    # LetterWorld rewards only the step that decides the task (±1), so G = r γ^(length - 1).
+    cfg = tiny_config(env__name="letterworld", env__tasks="Until_1_2_1_2", ppo__gamma=0.94)
+    _, ppo = build(cfg)
+    episodes = [e for _ in range(3) for e in ppo.collect()]
+    decided = [e for e in episodes if e.ret != 0]
+    assert decided and any(e.ret < 0 for e in decided) and any(e.ret > 0 for e in decided)
+    np.testing.assert_allclose([e.discounted for e in episodes],
+                               [e.ret * 0.94 ** (e.length - 1) for e in episodes], rtol=1e-5)
+    run = train(tiny_config(env__name="letterworld", env__tasks="Until_1_2_1_2",
+                            frames=3 * 256, out=str(tmp_path / "run")))
+    assert all(np.isfinite(row["discounted_return"]) for row in run.history)
+
+
 # --------------------------------------------------------------------------- learning
 
 

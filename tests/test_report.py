@@ -98,8 +98,30 @@ def test_the_curves_figure_has_one_panel_per_env_and_task_type(report):
     rows = read(report / "curves.csv")
     assert {(r["env"], r["task_type"]) for r in rows} == {("letterworld", "avoidance")}
     assert {r["method"] for r in rows} == {"none", "rgcn"}
-    assert {r["metric"] for r in rows} == {"return"}  # progress.csv has no discounted return
+    assert {r["metric"] for r in rows} == {"discounted_return"}  # every run logged it
     assert all(float(r["low"]) <= float(r["mean"]) <= float(r["high"]) for r in rows)
+
+
+def test_curves_fall_back_to_the_return_when_one_run_predates_the_discounted_column(
+        sweep, tmp_path):
+    import csv
+    import shutil
+
+    from lotus.experiments.report.collect import load_sweeps
+    from lotus.experiments.report.curves import curve_rows
+
+    copy = tmp_path / "sweep"
+    shutil.copytree(sweep, copy, ignore=shutil.ignore_patterns("report"))
+    old = next((copy / "runs").glob("rgcn-*")) / "progress.csv"
+    with old.open(newline="") as f:
+        kept = [{k: v for k, v in r.items() if k != "discounted_return"}
+                for r in csv.DictReader(f)]
+    with old.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(kept[0]))
+        writer.writeheader()
+        writer.writerows(kept)
+    rows = curve_rows(load_sweeps([copy]))
+    assert rows and {r["metric"] for r in rows} == {"return"}
 
 
 def test_the_embedding_figure_is_drawn_for_the_rgcn_run(report):

@@ -18,7 +18,8 @@ from typing import Any
 from lotus.experiments.checkpoint import atomic_write_bytes
 
 COLUMNS = (
-    "update", "frames", "time", "fps", "episodes", "return", "success_rate", "episode_length",
+    "update", "frames", "time", "fps", "episodes", "return", "discounted_return", "success_rate",
+    "episode_length",
     "loss", "policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac", "grad_norm",
     "explained_variance",
 )
@@ -42,7 +43,8 @@ class Logger:
     ) -> None:
         self.run_dir = Path(run_dir)
         self.path = self.run_dir / "progress.csv"
-        self.recent: deque[tuple[float, float, float]] = deque(maxlen=window)  # ret, success, len
+        # (return, success, length, discounted return) of the last ``window`` episodes
+        self.recent: deque[tuple[float, float, float, float]] = deque(maxlen=window)
         # Columns are fixed by the first row (or the header of the run being resumed).
         self._columns: list[str] | None = None
         self._writer: csv.DictWriter | None = None
@@ -79,23 +81,28 @@ class Logger:
             self.bar = tqdm(total=total_frames, initial=start_frames, unit="f", unit_scale=True,
                             dynamic_ncols=True, file=sys.stderr, desc="train")
 
-    def state(self) -> list[tuple[float, float, float]]:
+    def state(self) -> list[tuple[float, float, float, float]]:
         return list(self.recent)
 
-    def load_state(self, recent: list[tuple[float, float, float]]) -> None:
+    def load_state(self, recent: list[tuple[float, ...]]) -> None:
+        """``recent`` from ``state()``; checkpoints from before the discounted return have
+        3-tuples, whose discounted return is unknown (NaN)."""
         self.recent.clear()
-        self.recent.extend(recent)
+        self.recent.extend(tuple(r) + (math.nan,) * (4 - len(r)) for r in recent)
 
     def add_episodes(self, episodes: list[Any]) -> None:
         for e in episodes:
-            self.recent.append((e.ret, float(e.success), float(e.length)))
+            self.recent.append((e.ret, float(e.success), float(e.length), e.discounted))
 
     def episode_means(self) -> dict[str, float]:
         if not self.recent:
-            return {"return": math.nan, "success_rate": math.nan, "episode_length": math.nan}
+            return {"return": math.nan, "discounted_return": math.nan, "success_rate": math.nan,
+                    "episode_length": math.nan}
         n = len(self.recent)
+        known = [r[3] for r in self.recent if not math.isnan(r[3])]
         return {
             "return": sum(r[0] for r in self.recent) / n,
+            "discounted_return": sum(known) / len(known) if known else math.nan,
             "success_rate": sum(r[1] for r in self.recent) / n,
             "episode_length": sum(r[2] for r in self.recent) / n,
         }
@@ -112,7 +119,8 @@ class Logger:
                 if key in ("update", "frames") or not isinstance(value, int | float):
                     continue
                 if not math.isnan(value):
-                    if key in ("return", "success_rate", "episode_length", "fps"):
+                    if key in ("return", "discounted_return", "success_rate", "episode_length",
+                               "fps"):
                         group = "charts"
                     elif key.startswith(REPRESENTATION_PREFIXES):
                         group = "representation"

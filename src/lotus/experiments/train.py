@@ -182,6 +182,7 @@ def checkpoint_state(cfg: Config, ppo: PPO, spec: dict[str, Any], logger: Logger
         "updates": ppo.updates,
         "elapsed": elapsed,
         "episodes": logger.state(),
+        "episode_discounted": (ppo.discounted.copy(), ppo.discount.copy()),
     }
 
 
@@ -193,6 +194,10 @@ def restore(ppo: PPO, state: dict[str, Any]) -> None:
     ppo.obs = ckpt.obs_from_portable(state["obs"])
     ppo.global_step = int(state["global_step"])
     ppo.updates = int(state["updates"])
+    if "episode_discounted" in state:
+        ppo.discounted, ppo.discount = (np.array(a) for a in state["episode_discounted"])
+    else:  # a checkpoint from before the discounted return: the episodes under way are unknown
+        ppo.discounted = np.full(ppo.num_envs, np.nan)
     # Last: building the objects above used the RNGs.
     ckpt.set_rng_state(state["rng"], _generators(ppo))
 

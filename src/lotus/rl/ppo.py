@@ -149,6 +149,9 @@ class Episode:
     ret: float
     length: int
     success: bool
+    # Σ_t γ^t r_t of the env's rewards, γ the PPO discount (the paper's curves plot this); NaN
+    # for an episode that was under way when a checkpoint without this sum was resumed.
+    discounted: float = float("nan")
 
 
 class PPO:
@@ -171,6 +174,9 @@ class PPO:
         self.buffer: RolloutBuffer | None = None
         self.global_step = 0  # environment frames so far (steps × envs)
         self.updates = 0
+        # Each env's discounted return so far and γ^t of its next step (in checkpoints).
+        self.discounted = np.zeros(self.num_envs)
+        self.discount = np.ones(self.num_envs)
 
     def reset(self, seed: int | None = None) -> None:
         self.obs, _ = self.env.reset(seed=seed)
@@ -207,6 +213,8 @@ class PPO:
                 action_np = np.clip(action_np, agent.action_space.low, agent.action_space.high)
             obs, reward, terminated, truncated, info = env.step(action_np)
             done = terminated | truncated
+            self.discounted += self.discount * reward
+            self.discount *= cfg.gamma
             if cfg.timeout_as_terminal:
                 ends = done
             else:  # bootstrap through timeouts: r + γ V(last observation)
@@ -218,7 +226,9 @@ class PPO:
                 for i in np.flatnonzero(done).tolist():
                     episodes.append(Episode(float(info["episode_return"][i]),
                                             int(info["episode_length"][i]),
-                                            bool(info["success"][i])))
+                                            bool(info["success"][i]),
+                                            float(self.discounted[i])))
+                self.discounted[done], self.discount[done] = 0.0, 1.0
         self.obs = obs
         self.global_step += cfg.num_steps * self.num_envs
         return episodes

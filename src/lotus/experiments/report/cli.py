@@ -192,8 +192,8 @@ GEN_NOTE = ("Mean ± std of the total return over the evaluation episodes of all
 
 def _curve_note(metric: list[str], window: int) -> str:
     what = ("discounted return" if metric == ["discounted_return"] else
-            "return (undiscounted: progress.csv has no discounted return), the logger's mean "
-            "over the last 100 finished training episodes")
+            "return (undiscounted: a run's progress.csv predates the discounted_return column)")
+    what += ", the logger's mean over the last 100 finished training episodes"
     return (f"y: {what}; x: environment frames. Line: mean over seeds; band: min-max over "
             f"seeds; each seed smoothed by a trailing rolling mean of {window} logged updates and "
             "interpolated on a common grid over the frames all seeds reached.")

@@ -1,12 +1,12 @@
 """Learning curves (paper Fig. 4): return against frames, one panel per env × task type.
 
-The y value is ``discounted_return`` when a run's ``progress.csv`` has it and ``return`` otherwise
-(the training logger writes ``return``: the mean total return of the last 100 finished training
-episodes); the axis label says which. Each seed's curve is smoothed by a trailing rolling mean over
-``SMOOTH`` logged rows, put on a common frame grid (the logged frames within the range every seed
-reached; linear interpolation where seeds logged different frames) and drawn as the mean over
-seeds with a min-max band over seeds (with three seeds a ±std band says little; min-max shows
-every seed).
+The y value is ``discounted_return`` when every run's ``progress.csv`` has it and ``return``
+otherwise (runs logged before that column, or resumed from such a run, have only ``return``); both
+are the logger's means over the last 100 finished training episodes, and the axis label says which.
+Each seed's curve is smoothed by a trailing rolling mean over ``SMOOTH`` logged rows, put on a
+common frame grid (the logged frames within the range every seed reached; linear interpolation
+where seeds logged different frames) and drawn as the mean over seeds with a min-max band over
+seeds (with three seeds a ±std band says little; min-max shows every seed).
 """
 
 from __future__ import annotations
