@@ -225,6 +225,24 @@ def test_the_long_table_breaks_returns_down_by_sub_goals(sweep, tmp_path):
     assert "| 4 | 0.000 ± 0.000 | 1.000 ± 0.000 |" in tables.long_markdown(rows)
 
 
+def test_the_long_table_scores_a_shorter_timeout_from_the_episode_lengths(sweep, tmp_path):
+    copy = _copy(sweep, tmp_path)
+    records = [{"return": 1.0, "discounted_return": 0.9 ** (n - 1), "length": n, "success": True,
+                "env": 0, "episode": i, "task": "F (a & F b)"} for i, n in enumerate((40, 80))]
+    (copy / "runs" / "rgcn-avoidance-s1" / "eval" / "long.json").write_text(
+        json.dumps({"records": records}))
+    loaded = load_sweeps([copy])
+    full, within = tables.long_rows(loaded), tables.long_rows(loaded, limit=75)
+    assert [(r["n"], r["limit"], r["mean"]) for r in full] == [(2, "", 1.0), ("all", "", 1.0)]
+    assert [(r["n"], r["limit"], r["mean"]) for r in within] == [(2, 75, 0.5), ("all", 75, 0.5)]
+    text = tables.long_markdown(full + within)
+    assert text.index("tasks\n") < text.index("within 75 steps")  # the evaluated timeout first
+    assert main(["report", str(copy), "--no-embeddings", "--long-limits", "75,150"]) == 0
+    rows = read(copy / "report" / "long.csv")
+    assert {r["limit"] for r in rows} == {"", "75", "150"}
+    assert main(["report", str(copy), "--no-embeddings", "--long-limits", "75,soon"]) == 2
+
+
 def test_methods_follow_the_papers_order():
     assert order_methods(["zeta", "lotus", "rgcn-wide", "none", "rgtn", "rgcn", "alpha"]) == [
         "none", "rgcn", "rgcn-wide", "rgtn", "lotus", "alpha", "zeta"]

@@ -35,6 +35,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--smooth", type=int, default=curves.SMOOTH,
                    help=f"rolling-mean window of the curves, in logged updates "
                    f"(default {curves.SMOOTH})")
+    p.add_argument("--long-limits", default="75,150,300", metavar="T,T,...",
+                   help="also score the long tasks as if the timeout were T steps, from the "
+                   "recorded episode lengths (default 75,150,300; '' for none)")
     return p
 
 
@@ -95,10 +98,28 @@ LONG_HOWTO = (
     "--json RUN_DIR/eval/long.json` (25..35 sub-goals do not fit LetterWorld's 75-step timeout).")
 
 
+LONG_NOTE = ("Total return, mean ± std over the episodes of all seeds, by number of sub-goals. "
+             "The first table scores the episodes under the timeout they were evaluated with; "
+             "each \"within T steps\" table scores the same episodes as if the timeout had been "
+             "T (an episode that took longer counts 0, what a LetterWorld timeout gives).")
+
+
+def _limits(text: str) -> list[int]:
+    """``--long-limits``: comma-separated positive step counts."""
+    limits = []
+    for part in (p.strip() for p in text.split(",") if p.strip()):
+        if not part.isdigit() or int(part) < 1:
+            raise ValueError(f"--long-limits: expected positive step counts like 75,150, "
+                             f"got {part!r}")
+        limits.append(int(part))
+    return limits
+
+
 def report_main(argv: Sequence[str]) -> int:
     args = _parser().parse_args(list(argv))
     if args.embed_tasks < 2 or args.smooth < 1:
         raise ValueError("--embed-tasks must be 2 or more and --smooth 1 or more")
+    limits = _limits(args.long_limits)
     sweep = load_sweeps(args.sweeps)
     out = Path(args.out or Path(args.sweeps[0]) / "report")
     out.mkdir(parents=True, exist_ok=True)
@@ -152,11 +173,12 @@ def report_main(argv: Sequence[str]) -> int:
     # 5. Long tasks (Table XIII)
     long = tables.long_rows(sweep)
     if long:
+        for limit in limits:
+            long += tables.long_rows(sweep, limit)
         tables.write_csv(out / "long.csv", long, tables.LONG_COLUMNS)
         long_md = tables.long_markdown(long)
-        (out / "long.md").write_text(f"## Long tasks (Table XIII)\n\n{long_md}\n")
-        sections.append(f"## 5. Long tasks (Table XIII)\n\n{long_md}\n\nTotal return, mean ± "
-                        "std over the episodes of all seeds, by number of sub-goals. Files: "
+        (out / "long.md").write_text(f"## Long tasks (Table XIII)\n\n{long_md}\n\n{LONG_NOTE}\n")
+        sections.append(f"## 5. Long tasks (Table XIII)\n\n{long_md}\n\n{LONG_NOTE}\n\nFiles: "
                         "[long.md](long.md), [long.csv](long.csv)")
     else:
         sections.append(f"## 5. Long tasks (Table XIII)\n\n{LONG_HOWTO}")

@@ -160,10 +160,15 @@ def subgoals(task: str) -> int:
     return sum(1 for f in subformulas(parse(task)) if f.op == "eventually")
 
 
-def long_rows(sweep: Sweep) -> list[dict[str, Any]]:
+def long_rows(sweep: Sweep, limit: int | None = None) -> list[dict[str, Any]]:
     """Table XIII: per env × method, the ``long`` split by number of sub-goals (``n``) and over
     all of them (``n = all``). Runs whose ``long.json`` has no per-episode records (``lotus eval``
-    writes summaries only) give the ``all`` row from their summary."""
+    writes summaries only) give the ``all`` row from their summary.
+
+    ``limit``: score the episodes as if the timeout had been ``limit`` steps: an episode that
+    took longer counts with return 0, what a LetterWorld timeout gives (its reward is only at the
+    deciding step). Exact per episode, since nothing the agent sees depends on the timeout; needs
+    the per-episode records."""
     rows = []
     for env in sweep.envs():
         runs = [r for r in sweep.runs if r.env == env and "long" in r.splits()]
@@ -174,18 +179,22 @@ def long_rows(sweep: Sweep) -> list[dict[str, Any]]:
                 records = run.episodes("long")
                 if records:
                     for rec in records:
+                        ret = float(rec["return"])
+                        if limit is not None and int(rec["length"]) > limit:
+                            ret = 0.0
                         for key in (subgoals(rec["task"]), "all"):
-                            by_n[key][run.seed].append(float(rec["return"]))
-                else:
+                            by_n[key][run.seed].append(ret)
+                elif limit is None:
                     summaries.append(run.eval_file("long") or {})
             for n, per_seed in sorted(by_n.items(),
                                       key=lambda kv: (kv[0] == "all", str(kv[0]).zfill(4))):
-                rows.append({"env": env, "method": method, "n": n, **_stats(per_seed)})
+                rows.append({"env": env, "method": method, "limit": limit or "",
+                             "n": n, **_stats(per_seed)})
             if summaries and "all" not in by_n:  # summaries only: their mean of means
                 means = [s["return"]["mean"] for s in summaries if s.get("return")]
                 stds = [s["return"]["std"] for s in summaries if s.get("return")]
                 if means:
-                    rows.append({"env": env, "method": method, "n": "all",
+                    rows.append({"env": env, "method": method, "limit": "", "n": "all",
                                  "mean": float(np.mean(means)), "std": float(np.mean(stds)),
                                  "n_episodes": sum(int(s.get("episodes", 0)) for s in summaries),
                                  "n_seeds": len(means), "seed_mean_std": None,
@@ -193,15 +202,17 @@ def long_rows(sweep: Sweep) -> list[dict[str, Any]]:
     return rows
 
 
-LONG_COLUMNS = ("env", "method", "n", "mean", "std", "n_episodes", "n_seeds", "seed_mean_std",
+LONG_COLUMNS = ("env", "method", "limit", "n", "mean", "std", "n_episodes", "n_seeds", "seed_mean_std",
                 "note")
 
 
 def long_markdown(rows: list[dict[str, Any]]) -> str:
-    """Rows = number of sub-goals (then ``all``), columns = methods, as Table XIII."""
+    """Rows = number of sub-goals (then ``all``), columns = methods, as Table XIII; one table per
+    env and ``limit`` (the evaluated timeout first)."""
     out = []
-    for env in dict.fromkeys(r["env"] for r in rows):
-        mine = [r for r in rows if r["env"] == env]
+    groups = dict.fromkeys((r["env"], r.get("limit", "")) for r in rows)
+    for env, limit in sorted(groups, key=lambda g: (g[0], g[1] != "", g[1] or 0)):
+        mine = [r for r in rows if r["env"] == env and r.get("limit", "") == limit]
         methods = order_methods(r["method"] for r in mine)
         keys = sorted({r["n"] for r in mine}, key=lambda n: (n == "all", str(n).zfill(4)))
         by = {(r["method"], r["n"]): r for r in mine}
@@ -209,7 +220,8 @@ def long_markdown(rows: list[dict[str, Any]]) -> str:
                            for m in methods)] for n in keys]
         header = ["Sub-goals", *(label(m) for m in methods)]
         notes = sorted({f"{label(r['method'])}: {r['note']}" for r in mine if r.get("note")})
-        text = f"### {ENV_LABELS.get(env, env)} — long partially-ordered tasks\n\n"
+        within = f", episodes that end within {limit} steps" if limit != "" else ""
+        text = f"### {ENV_LABELS.get(env, env)} — long partially-ordered tasks{within}\n\n"
         text += markdown_table(header, body)
         if notes:
             text += "\n\n" + "\n".join(f"- {n}" for n in notes)
