@@ -202,8 +202,8 @@ def long_rows(sweep: Sweep, limit: int | None = None) -> list[dict[str, Any]]:
     return rows
 
 
-LONG_COLUMNS = ("env", "method", "limit", "n", "mean", "std", "n_episodes", "n_seeds", "seed_mean_std",
-                "note")
+LONG_COLUMNS = ("env", "method", "limit", "n", "mean", "std", "n_episodes", "n_seeds",
+                "seed_mean_std", "note")
 
 
 def long_markdown(rows: list[dict[str, Any]]) -> str:
