@@ -1,7 +1,6 @@
 # Issue 5: a one-seed screen of the LOTUS add-on's defaults on partially-ordered LetterWorld
 # tasks (where LOTUS learns), each key moved down and up from its default, everything else as in
-# letterworld.yaml. The default itself is the first 300k frames of lotus-partially_ordered-s1 in
-# results/sweep-letterworld-1m (a resumed run is bit-identical to an uninterrupted one).
+# letterworld.yaml; `ref` is the defaults themselves, run by the same code.
 #   lotus sweep configs/sweeps/lotus-sensitivity.yaml --out results/lotus-study/sensitivity
 name: lotus-sensitivity
 env: letterworld
@@ -16,11 +15,12 @@ base:
 eval: {episodes: 100, seed: 0, splits: [iid, depth, conjuncts]}
 cpus_per_run: 1
 variants:
-  tlpgw03: {representation: {tlpg_weight: 0.03}}
+  ref: {}
+  tlpgw003: {representation: {tlpg_weight: 0.03}}
   tlpgw03: {representation: {tlpg_weight: 0.3}}
   bisimw01: {representation: {bisim_weight: 0.1}}
   bisimw2: {representation: {bisim_weight: 2.0}}
-  std03: {representation: {init_std: 0.03}}
+  std003: {representation: {init_std: 0.03}}
   std03: {representation: {init_std: 0.3}}
   pairsall: {representation: {pairs: all}}
   dyn64: {representation: {dynamics_hidden: [64]}}
