@@ -114,3 +114,16 @@ def test_each_environment_starts_from_its_published_settings(tmp_path) -> None:
     assert (cfg.ppo.epochs, cfg.ppo.gamma, cfg.ppo.num_steps) == (3, 0.99, 4096)
     assert resolve(None, ["env.options.fixed_map=false"]).env.options["fixed_map"] is False
     assert resolve(None, **{"env.name": "zones"}).ppo.num_steps == 4096
+
+
+def test_a_key_given_twice_in_a_config_file_is_an_error_naming_it_and_its_line(tmp_path):
+    path = tmp_path / "sweep.yaml"
+    path.write_text("name: s\nvariants:\n  wide: {encoder: {name: rgcn}}\n"
+                    "  wide: {encoder: {name: rgtn}}\n")
+    with pytest.raises(ConfigError, match=r"sweep.yaml, line 4: key 'wide' appears twice"):
+        load_file(path)
+    (tmp_path / "ok.yaml").write_text("a: {x: 1}\nb: {x: 2}\n")  # same key in two mappings: fine
+    assert load_file(tmp_path / "ok.yaml") == {"a": {"x": 1}, "b": {"x": 2}}
+    (tmp_path / "c.json").write_text('{"frames": 1, "frames": 2}')
+    with pytest.raises(ConfigError, match=r"c.json: key 'frames' appears twice"):
+        load_file(tmp_path / "c.json")

@@ -273,20 +273,58 @@ def apply_overrides(cfg: Config, overrides: list[str]) -> Config:
     return cfg
 
 
+class _DuplicateKey(Exception):
+    pass
+
+
+def _unique_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    seen: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in seen:
+            raise _DuplicateKey(key)
+        seen[key] = value
+    return seen
+
+
+def _unique_key_loader() -> type:
+    """A ``yaml.SafeLoader`` that refuses a key given twice in one mapping (PyYAML keeps the last
+    one without a word, which has turned two sweep variants into one)."""
+    import yaml
+
+    class UniqueKeyLoader(yaml.SafeLoader):
+        def construct_mapping(self, node, deep=False):
+            keys = set()
+            for key_node, _ in node.value:
+                key = self.construct_object(key_node, deep=deep)
+                if key in keys:
+                    raise _DuplicateKey(key, key_node.start_mark.line + 1)
+                keys.add(key)
+            return super().construct_mapping(node, deep=deep)
+
+    return UniqueKeyLoader
+
+
 def load_file(path: str | Path) -> dict[str, Any]:
     """A YAML (``.yaml``/``.yml``) or JSON config file as a nested mapping."""
     path = Path(path)
     text = path.read_text()
     if path.suffix.lower() == ".json":
         try:
-            data = json.loads(text)
+            data = json.loads(text, object_pairs_hook=_unique_pairs)
         except json.JSONDecodeError as error:
             raise ConfigError(f"{path}: invalid JSON: {error}") from None
+        except _DuplicateKey as error:
+            raise ConfigError(f"{path}: key {error.args[0]!r} appears twice in one mapping (the "
+                              "second would silently replace the first)") from None
     else:
         import yaml
 
         try:
-            data = yaml.safe_load(text) or {}
+            data = yaml.load(text, Loader=_unique_key_loader()) or {}
+        except _DuplicateKey as error:
+            key, line = error.args
+            raise ConfigError(f"{path}, line {line}: key {key!r} appears twice in one mapping "
+                              "(the second would silently replace the first)") from None
         except yaml.YAMLError as error:
             raise ConfigError(f"{path}: invalid YAML: {error}") from None
     if not isinstance(data, dict):
