@@ -24,3 +24,5 @@ variants:
   std03: {representation: {init_std: 0.3}}
   pairsall: {representation: {pairs: all}}
   dyn64: {representation: {dynamics_hidden: [64]}}
+  sigret: {representation: {tlpg_signal: return}}
+  sigadv: {representation: {tlpg_signal: advantage}}

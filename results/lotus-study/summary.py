@@ -8,7 +8,12 @@
 Per method and task type, over seeds: frames until the training success rate (the logger's mean
 over the last 100 episodes) first reaches 0.5 and 0.9, the final training success rate, and the
 evaluation success rate on each split (100 episodes per seed). ``--min-frames N`` keeps only runs
-done at N frames or more (a sweep being continued to a larger budget holds both).
+done at N frames or more (a sweep being continued to a larger budget holds both). ``--any-method``
+also lists the methods not named in METHODS (e.g. the variants of a sensitivity sweep), under
+their run names:
+
+    .venv/bin/python results/lotus-study/summary.py --any-method \
+        results/lotus-study/sensitivity > results/lotus-study/sensitivity/summary.md
 """
 
 from __future__ import annotations
@@ -27,14 +32,15 @@ TYPES = {"avoidance": "Avoidance (Until_1_3_1_2)",
 SPLITS = ("iid", "depth", "conjuncts")
 
 
-def runs(folders: list[Path], min_frames: int = 0) -> dict[tuple[str, str], list[Path]]:
+def runs(folders: list[Path], min_frames: int = 0,
+         any_method: bool = False) -> dict[tuple[str, str], list[Path]]:
     found: dict[tuple[str, str], list[Path]] = {}
     for folder in folders:
         for record_path in sorted((folder / "runs").glob("*/run.json")):
             record = json.loads(record_path.read_text())
             method = record["encoder"] + ("" if record["variant"] == "default"
                                           else f"-{record['variant']}")
-            if (method in METHODS and record["status"] == "done"
+            if ((any_method or method in METHODS) and record["status"] == "done"
                     and record.get("frames", 0) >= min_frames):
                 found.setdefault((method, record["task_type"]), []).append(record_path.parent)
     return found
@@ -61,16 +67,21 @@ def frames_cell(values: list[float | None]) -> str:
 
 
 def main(argv: list[str]) -> None:
-    min_frames = 0
-    if argv[:1] == ["--min-frames"]:
-        min_frames, argv = int(float(argv[1])), argv[2:]
-    table = runs([Path(f) for f in argv], min_frames)
+    min_frames, any_method = 0, False
+    while argv[:1] in (["--min-frames"], ["--any-method"]):
+        if argv[0] == "--any-method":
+            any_method, argv = True, argv[1:]
+        else:
+            min_frames, argv = int(float(argv[1])), argv[2:]
+    table = runs([Path(f) for f in argv], min_frames, any_method)
+    labels = dict(METHODS)
+    labels.update({m: m for m, _ in sorted(table) if m not in METHODS})
     for task_type, title in TYPES.items():
         print(f"\n### {title}\n")
         print("| method | seeds | frames to 0.5 | frames to 0.9 | final train success | "
               + " | ".join(f"eval success {s}" for s in SPLITS) + " |")
         print("|---|---|---|---|---|" + "---|" * len(SPLITS))
-        for method, label in METHODS.items():
+        for method, label in labels.items():
             dirs = table.get((method, task_type), [])
             if not dirs:
                 continue
