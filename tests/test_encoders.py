@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 import torch
@@ -539,3 +541,50 @@ def test_depth_order_puts_each_layers_nodes_first() -> None:
         kids = children[: within[d - 1]].reshape(-1)
         assert int(kids[kids >= 0].max()) < within[d]
 
+
+
+# --------------------------------------------------------------------------- transformer buckets
+
+
+def test_transformer_buckets_compute_the_unbucketed_function_and_gradients() -> None:
+    from lotus.encoders.sequence import length_buckets
+
+    ids = _batch(3, 60)
+    inputs = _make("transformer").prepare([formula_by_id(int(i)) for i in np.unique(ids)])
+    assert len(length_buckets(inputs.lengths.tolist(), bucket_cost=4)) > 1  # really split
+    outs, grads = [], []
+    for bucketed in (False, True):
+        enc = _make("transformer", bucketed=bucketed)
+        out = enc.encode_ids(ids)
+        (out * torch.linspace(-1, 1, out.numel()).view_as(out)).sum().backward()
+        outs.append(out.detach())
+        grads.append([p.grad.clone() for p in enc.parameters()])
+    torch.testing.assert_close(outs[0], outs[1], rtol=1e-5, atol=1e-5)
+    for a, b in zip(*grads, strict=True):
+        torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-5)
+
+
+@pytest.mark.parametrize("cost", [0, 4, 64])
+def test_length_buckets_partition_the_rows_by_length(cost: int) -> None:
+    from lotus.encoders.sequence import length_buckets
+
+    lengths = [3, 40, 5, 5, 12, 40, 3, 7, 30, 12, 9, 5]
+    groups = length_buckets(lengths, bucket_cost=cost)
+    if groups is None:  # one bucket is cheapest
+        assert cost > 0
+        return
+    rows = sorted(r for g, _ in groups for r in g)
+    assert rows == list(range(len(lengths)))  # every row once
+    for members, longest in groups:
+        assert longest == max(lengths[r] for r in members)
+    spans = sorted((min(lengths[r] for r in g), n) for g, n in groups)
+    assert all(a[1] < b[0] for a, b in itertools.pairwise(spans))  # disjoint length ranges
+    if cost == 0:  # buckets are free: one per distinct length, no padding at all
+        assert len(groups) == len(set(lengths))
+
+
+def test_length_buckets_leave_small_or_uniform_batches_alone() -> None:
+    from lotus.encoders.sequence import length_buckets
+
+    assert length_buckets([3, 40, 5]) is None  # too few rows to pay for a second pass
+    assert length_buckets([7] * 20) is None

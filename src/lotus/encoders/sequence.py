@@ -3,6 +3,9 @@ sequence baselines, Kuo et al.'s LSTM) and a Transformer encoder (T2TL, Zhang et
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
+import torch
 from torch import Tensor, nn
 from torch.nn.utils.rnn import pack_padded_sequence
 
@@ -57,13 +60,15 @@ class TransformerEncoder(TaskEncoder):
 
     Defaults as T2TL: d_model 64, 8 heads, 4 layers, feed-forward 256, output 16. Dropout 0: an
     RL encoder whose output is a policy input should be deterministic given its parameters.
+    ``bucketed``: encode sequences of similar length together (``length_buckets``), the same
+    function with less padding.
     """
 
     input_kind = "tokens"
 
     def __init__(self, vocab: Vocabulary, *, d_model: int = 64, heads: int = 8,
                  num_layers: int = 4, ff_dim: int = 256, output_dim: int = 16,
-                 dropout: float = 0.0) -> None:
+                 dropout: float = 0.0, bucketed: bool = True) -> None:
         check_positive(d_model=d_model, heads=heads, num_layers=num_layers, ff_dim=ff_dim,
                        output_dim=output_dim)
         if d_model % heads:
@@ -76,9 +81,24 @@ class TransformerEncoder(TaskEncoder):
         # Nested tensors would give the inference path different kernels than the training path.
         self.encoder = nn.TransformerEncoder(layer, num_layers, enable_nested_tensor=False)
         self.out = nn.Linear(d_model, output_dim)
+        self.bucketed = bucketed
 
     def forward(self, inputs: TokenInputs) -> Tensor:
-        tokens = inputs.tokens
+        groups = length_buckets(inputs.lengths.tolist()) if self.bucketed else None
+        if groups is None or len(groups) == 1:
+            return self._encode(inputs.tokens)
+        # Each bucket is cut to its own longest sequence: the padding the others would add costs
+        # every layer's feed-forward and attention, and the masked result is the same.
+        parts, order = [], []
+        for rows, length in groups:
+            index = torch.as_tensor(rows, device=inputs.tokens.device)
+            parts.append(self._encode(inputs.tokens.index_select(0, index)[:, :length]))
+            order.extend(rows)
+        inverse = torch.empty(len(order), dtype=torch.long)
+        inverse[torch.as_tensor(order)] = torch.arange(len(order))
+        return torch.cat(parts).index_select(0, inverse.to(inputs.tokens.device))
+
+    def _encode(self, tokens: Tensor) -> Tensor:
         x = self.embed(tokens)
         x = x + sinusoid(tokens.shape[1], x.shape[2], x)
         pad = tokens == PAD_ID
@@ -86,3 +106,47 @@ class TransformerEncoder(TaskEncoder):
         keep = (~pad).unsqueeze(-1).to(h.dtype)
         pooled = (h * keep).sum(1) / keep.sum(1).clamp_min(1.0)
         return self.out(pooled)
+
+
+# The fixed cost of one bucket (one more pass through the layers), in padded tokens. Of 8, 24, 64
+# and 160, 64 was the fastest on PPO minibatches of both LetterWorld families (one CPU thread,
+# forward + backward, 85 ms against 195 ms unbucketed; docs/benchmarks.md).
+BUCKET_COST = 64
+
+
+def length_buckets(lengths: Sequence[int], bucket_cost: int | None = None
+                   ) -> list[tuple[list[int], int]] | None:
+    """Rows grouped into buckets of similar length, each with its longest length, chosen to
+    minimise the padded tokens plus ``bucket_cost`` per bucket (an exact dynamic programme over
+    the distinct lengths). None when one bucket is best anyway (few rows)."""
+    if len(lengths) < 8:
+        return None
+    bucket_cost = BUCKET_COST if bucket_cost is None else bucket_cost
+    distinct = sorted(set(lengths))
+    count = [0] * len(distinct)
+    where = {n: k for k, n in enumerate(distinct)}
+    for n in lengths:
+        count[where[n]] += 1
+    # best[j]: the cost of the rows with the j shortest distinct lengths; cut[j]: its last bucket
+    best, cut = [0.0] + [float("inf")] * len(distinct), [0] * (len(distinct) + 1)
+    for j in range(1, len(distinct) + 1):
+        rows = 0
+        for i in range(j, 0, -1):  # last bucket = distinct lengths i-1 .. j-1, padded to j-1
+            rows += count[i - 1]
+            cost = best[i - 1] + rows * distinct[j - 1] + bucket_cost
+            if cost < best[j]:
+                best[j], cut[j] = cost, i - 1
+    bounds, j = [], len(distinct)
+    while j > 0:
+        bounds.append((cut[j], j))
+        j = cut[j]
+    if len(bounds) == 1:
+        return None
+    bucket_of = {}
+    for b, (i, j) in enumerate(bounds):
+        for k in range(i, j):
+            bucket_of[distinct[k]] = b
+    groups: list[list[int]] = [[] for _ in bounds]
+    for row, n in enumerate(lengths):
+        groups[bucket_of[n]].append(row)
+    return [(rows, distinct[j - 1]) for rows, (_, j) in zip(groups, bounds, strict=True)]
