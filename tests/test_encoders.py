@@ -588,3 +588,20 @@ def test_length_buckets_leave_small_or_uniform_batches_alone() -> None:
 
     assert length_buckets([3, 40, 5]) is None  # too few rows to pay for a second pass
     assert length_buckets([7] * 20) is None
+
+
+def test_hgt_relation_linears_compute_pygs_hetero_linear() -> None:
+    from torch_geometric.nn import HeteroLinear
+
+    from lotus.encoders.hgt import _SegmentLoopLinear
+
+    torch.manual_seed(0)
+    reference = HeteroLinear(8, 5, num_types=6, is_sorted=True, bias=False)
+    fast = HeteroLinear(8, 5, num_types=6, is_sorted=True, bias=False)
+    fast.load_state_dict(reference.state_dict())
+    fast.__class__ = _SegmentLoopLinear
+    types = torch.tensor([0, 0, 2, 2, 2, 5])  # types 1, 3 and 4 empty
+    x = torch.randn(6, 8)
+    torch.testing.assert_close(fast(x, types), reference(x, types))
+    assert all(isinstance(m, _SegmentLoopLinear) for conv in _make("hgt").convs
+               for m in (conv.k_rel, conv.v_rel))

@@ -6,9 +6,11 @@ four formula-graph relations, so HGT's type-specific attention sees both.
 
 from __future__ import annotations
 
+import itertools
+
 import torch
 from torch import Tensor, nn
-from torch_geometric.nn import HGTConv
+from torch_geometric.nn import HeteroLinear, HGTConv
 
 from lotus.encoders.base import (
     READOUTS,
@@ -23,6 +25,21 @@ from lotus.ltl.graph import EDGE_LEFT, EDGE_RIGHT, EDGE_SELF, EDGE_UNARY
 from lotus.ltl.vocabulary import Vocabulary
 
 NODE_KINDS = ("proposition", "constant", "unary", "binary")
+
+
+class _SegmentLoopLinear(HeteroLinear):
+    """PyG's ``HeteroLinear`` with its fallback (no pyg-lib, as here) loop made cheap: the segment
+    bounds are read once as Python ints and empty types are skipped. PyG's loop slices by 0-d
+    tensors, one host sync each, over all 16 edge types; under cProfile that loop was a third
+    of HGT's rollout time. Same parameters and result."""
+
+    def forward_naive(self, x: Tensor, type_ptr: Tensor) -> Tensor:
+        out = x.new_empty(x.size(0), self.out_channels)
+        bounds = type_ptr.tolist()
+        for i, (start, end) in enumerate(itertools.pairwise(bounds)):
+            if end > start:
+                out[start:end] = x[start:end] @ self.weight[i]
+        return out
 RELATIONS = {EDGE_UNARY: "unary", EDGE_LEFT: "left", EDGE_RIGHT: "right", EDGE_SELF: "self"}
 
 
@@ -75,6 +92,9 @@ class HGT(TaskEncoder):
         metadata = (list(NODE_KINDS), self.edge_types)
         self.convs = nn.ModuleList(HGTConv(hidden_dim, hidden_dim, metadata, heads)
                                    for _ in range(num_layers))
+        for conv in self.convs:  # same parameters, a faster loop over the edge types
+            for linear in (conv.k_rel, conv.v_rel):
+                linear.__class__ = _SegmentLoopLinear
         self.out = nn.Linear(hidden_dim, output_dim)
 
     @property
