@@ -7,6 +7,7 @@ wall-clock columns ``time``/``fps``), also when resumed in a new process.
 
 from __future__ import annotations
 
+import math
 import os
 
 import pytest
@@ -76,7 +77,42 @@ def test_a_checkpoint_from_before_the_discounted_return_resumes(tmp_path):
     # Only the discounted return differs: unknown for the episodes under way at the cut.
     strip = [{k: v for k, v in r.items() if k != "discounted_return"} for r in before]
     assert strip == [{k: v for k, v in r.items() if k != "discounted_return"} for r in after]
-    assert after[-1]["discounted_return"] not in ("", "nan")
+    # (when the logged mean becomes known again: the logger's own test below)
+
+
+def test_the_logger_waits_for_known_discounted_returns_after_an_old_checkpoint(tmp_path):
+    from lotus.experiments.logger import Logger
+    from lotus.rl.ppo import Episode
+
+    logger = Logger(tmp_path, 100, tensorboard=False, progress=False, window=4)
+    logger.load_state([(1.0, 1.0, 5.0)] * 3)  # a session-3 checkpoint: 3-tuples
+    assert math.isnan(logger.episode_means()["discounted_return"])
+    assert logger.episode_means()["return"] == 1.0
+    logger.add_episodes([Episode(-1.0, 3, False, -0.81), Episode(1.0, 2, True, 0.9)])
+    means = logger.episode_means()  # window: 2 unknown, 2 known
+    assert means["discounted_return"] == pytest.approx((-0.81 + 0.9) / 2)
+    assert means["return"] == pytest.approx(0.5)
+    logger.close()
+
+
+def test_an_old_run_resumed_keeps_its_csv_columns(tmp_path):
+    import csv
+
+    train(small_config(tmp_path / "cut"), stop_after=3)
+    path = tmp_path / "cut" / "progress.csv"
+    with path.open(newline="") as f:
+        old = [{k: v for k, v in r.items() if k != "discounted_return"}
+               for r in csv.DictReader(f)]
+    with path.open("w", newline="") as f:  # as a session-3 run wrote it
+        writer = csv.DictWriter(f, fieldnames=list(old[0]))
+        writer.writeheader()
+        writer.writerows(old)
+    train(small_config(tmp_path / "cut"), resume=True)
+    with path.open(newline="") as f:
+        reader = csv.DictReader(f)
+        resumed = list(reader)
+    assert "discounted_return" not in reader.fieldnames and len(resumed) == 6
+    assert all(r["return"] not in ("",) for r in resumed)
 
 
 def test_resume_in_a_new_process_is_bit_identical(tmp_path):

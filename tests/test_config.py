@@ -116,7 +116,7 @@ def test_each_environment_starts_from_its_published_settings(tmp_path) -> None:
     assert resolve(None, **{"env.name": "zones"}).ppo.num_steps == 4096
 
 
-def test_a_key_given_twice_in_a_config_file_is_an_error_naming_it_and_its_line(tmp_path):
+def test_a_key_given_twice_in_a_config_file_is_an_error_naming_it(tmp_path):
     path = tmp_path / "sweep.yaml"
     path.write_text("name: s\nvariants:\n  wide: {encoder: {name: rgcn}}\n"
                     "  wide: {encoder: {name: rgtn}}\n")
@@ -127,3 +127,8 @@ def test_a_key_given_twice_in_a_config_file_is_an_error_naming_it_and_its_line(t
     (tmp_path / "c.json").write_text('{"frames": 1, "frames": 2}')
     with pytest.raises(ConfigError, match=r"c.json: key 'frames' appears twice"):
         load_file(tmp_path / "c.json")
+    (tmp_path / "merge.yaml").write_text("base: &b {x: 1, y: 2}\nv: {<<: *b, x: 3}\n")
+    assert load_file(tmp_path / "merge.yaml")["v"] == {"x": 3, "y": 2}  # YAML merge keys work
+    (tmp_path / "odd.yaml").write_text("? [1, 2]\n: x\n")
+    with pytest.raises(ConfigError, match=r"odd\.yaml: invalid YAML"):
+        load_file(tmp_path / "odd.yaml")

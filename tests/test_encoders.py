@@ -39,7 +39,6 @@ FORMULAS = _formulas()
 IDS = np.array([f.id for f in FORMULAS], dtype=np.int64)
 
 
-
 def _batch(seed: int = 0, size: int = 40) -> np.ndarray:
     rng = np.random.default_rng(seed)
     return np.concatenate([IDS, IDS[rng.integers(0, len(IDS), size - len(IDS))]])
@@ -542,7 +541,6 @@ def test_depth_order_puts_each_layers_nodes_first() -> None:
         assert int(kids[kids >= 0].max()) < within[d]
 
 
-
 # --------------------------------------------------------------------------- transformer buckets
 
 
@@ -551,7 +549,7 @@ def test_transformer_buckets_compute_the_unbucketed_function_and_gradients() -> 
 
     ids = _batch(3, 60)
     inputs = _make("transformer").prepare([formula_by_id(int(i)) for i in np.unique(ids)])
-    assert len(length_buckets(inputs.lengths.tolist(), bucket_cost=4)) > 1  # really split
+    assert len(length_buckets(inputs.lengths.tolist())) > 1  # the default cost really splits
     outs, grads = [], []
     for bucketed in (False, True):
         enc = _make("transformer", bucketed=bucketed)
@@ -583,11 +581,14 @@ def test_length_buckets_partition_the_rows_by_length(cost: int) -> None:
         assert len(groups) == len(set(lengths))
 
 
-def test_length_buckets_leave_small_or_uniform_batches_alone() -> None:
+def test_length_buckets_split_only_where_a_pass_pays_for_itself() -> None:
     from lotus.encoders.sequence import length_buckets
 
-    assert length_buckets([3, 40, 5]) is None  # too few rows to pay for a second pass
+    assert length_buckets([3, 20, 5]) is None  # 32 padded tokens < the cost of a second pass
     assert length_buckets([7] * 20) is None
+    assert [len(rows) for rows, _ in length_buckets([1] * 6 + [200])] == [1, 6]
+    with pytest.raises(ValueError, match="bucketed"):
+        _make("transformer", bucketed="false")
 
 
 def test_hgt_relation_linears_compute_pygs_hetero_linear() -> None:

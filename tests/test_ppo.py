@@ -245,11 +245,14 @@ class DiscountedReach(ReachTarget):
         return out
 
 
-def test_episodes_carry_their_discounted_return():
+@pytest.mark.parametrize("timeout_as_terminal", [True, False])
+def test_episodes_carry_their_discounted_return(timeout_as_terminal):
+    # With timeouts not terminal, PPO adds γV to the stored reward: the episode's sum must not.
     torch.manual_seed(0)
     env = DiscountedReach(gamma=0.9)
     agent = Agent((1,), env.single_action_space, encoders.make("none", Vocabulary(["a"])))
-    ppo = PPO(agent, env, PPOConfig(num_steps=20, batch_size=40, gamma=0.9))
+    ppo = PPO(agent, env, PPOConfig(num_steps=20, batch_size=40, gamma=0.9,
+                                    timeout_as_terminal=timeout_as_terminal))
     ppo.reset()
     episodes = ppo.collect() + ppo.collect()  # 40 steps: episodes cross the rollout boundary
     assert len(episodes) == 4 * 5

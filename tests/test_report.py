@@ -229,8 +229,8 @@ def test_the_long_table_scores_a_shorter_timeout_from_the_episode_lengths(sweep,
     copy = _copy(sweep, tmp_path)
     records = [{"return": 1.0, "discounted_return": 0.9 ** (n - 1), "length": n, "success": True,
                 "env": 0, "episode": i, "task": "F (a & F b)"} for i, n in enumerate((40, 80))]
-    (copy / "runs" / "rgcn-avoidance-s1" / "eval" / "long.json").write_text(
-        json.dumps({"records": records}))
+    path = copy / "runs" / "rgcn-avoidance-s1" / "eval" / "long.json"
+    path.write_text(json.dumps({"records": records, "env_options": {"timeout": 750}}))
     loaded = load_sweeps([copy])
     full, within = tables.long_rows(loaded), tables.long_rows(loaded, limit=75)
     assert [(r["n"], r["limit"], r["mean"]) for r in full] == [(2, "", 1.0), ("all", "", 1.0)]
@@ -241,6 +241,11 @@ def test_the_long_table_scores_a_shorter_timeout_from_the_episode_lengths(sweep,
     rows = read(copy / "report" / "long.csv")
     assert {r["limit"] for r in rows} == {"", "75", "150"}
     assert main(["report", str(copy), "--no-embeddings", "--long-limits", "75,soon"]) == 2
+    # Evaluated with LetterWorld's own 75 steps: a 75-step limit cannot be scored, and says so.
+    path.write_text(json.dumps({"records": records}))
+    (unscored,) = tables.long_rows(load_sweeps([copy]), limit=75)
+    assert unscored["mean"] is None and "evaluated with 75 steps" in unscored["note"]
+    assert "| all | – |" in tables.long_markdown([unscored])
 
 
 def test_methods_follow_the_papers_order():

@@ -40,6 +40,8 @@ class _SegmentLoopLinear(HeteroLinear):
             if end > start:
                 out[start:end] = x[start:end] @ self.weight[i]
         return out
+
+
 RELATIONS = {EDGE_UNARY: "unary", EDGE_LEFT: "left", EDGE_RIGHT: "right", EDGE_SELF: "self"}
 
 

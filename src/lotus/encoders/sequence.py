@@ -75,6 +75,7 @@ class TransformerEncoder(TaskEncoder):
             raise ValueError(f"heads: {heads} does not divide d_model {d_model}")
         if not 0.0 <= dropout < 1.0:
             raise ValueError(f"dropout: expected a value in [0, 1), got {dropout!r}")
+        check_choice("bucketed", bucketed, (True, False))
         super().__init__(vocab, output_dim)
         self.embed = nn.Embedding(len(vocab), d_model, padding_idx=PAD_ID)
         layer = nn.TransformerEncoderLayer(d_model, heads, ff_dim, dropout, batch_first=True)
@@ -85,18 +86,18 @@ class TransformerEncoder(TaskEncoder):
 
     def forward(self, inputs: TokenInputs) -> Tensor:
         groups = length_buckets(inputs.lengths.tolist()) if self.bucketed else None
-        if groups is None or len(groups) == 1:
+        if groups is None:
             return self._encode(inputs.tokens)
         # Each bucket is cut to its own longest sequence: the padding the others would add costs
         # every layer's feed-forward and attention, and the masked result is the same.
-        parts, order = [], []
-        for rows, length in groups:
-            index = torch.as_tensor(rows, device=inputs.tokens.device)
-            parts.append(self._encode(inputs.tokens.index_select(0, index)[:, :length]))
-            order.extend(rows)
-        inverse = torch.empty(len(order), dtype=torch.long)
-        inverse[torch.as_tensor(order)] = torch.arange(len(order))
-        return torch.cat(parts).index_select(0, inverse.to(inputs.tokens.device))
+        order = torch.as_tensor([r for rows, _ in groups for r in rows])
+        inverse = torch.empty_like(order)
+        inverse[order] = torch.arange(order.numel())
+        device = inputs.tokens.device
+        tokens = inputs.tokens.index_select(0, order.to(device))
+        parts = [self._encode(chunk[:, :length]) for chunk, (_, length)
+                 in zip(tokens.split([len(rows) for rows, _ in groups]), groups, strict=True)]
+        return torch.cat(parts).index_select(0, inverse.to(device))
 
     def _encode(self, tokens: Tensor) -> Tensor:
         x = self.embed(tokens)
@@ -118,8 +119,9 @@ def length_buckets(lengths: Sequence[int], bucket_cost: int | None = None
                    ) -> list[tuple[list[int], int]] | None:
     """Rows grouped into buckets of similar length, each with its longest length, chosen to
     minimise the padded tokens plus ``bucket_cost`` per bucket (an exact dynamic programme over
-    the distinct lengths). None when one bucket is best anyway (few rows)."""
-    if len(lengths) < 8:
+    the distinct lengths: in an optimal split each bucket is a range of them). None when one
+    bucket is best."""
+    if len(set(lengths)) < 2:
         return None
     bucket_cost = BUCKET_COST if bucket_cost is None else bucket_cost
     distinct = sorted(set(lengths))

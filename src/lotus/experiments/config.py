@@ -295,10 +295,15 @@ def _unique_key_loader() -> type:
         def construct_mapping(self, node, deep=False):
             keys = set()
             for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":  # `<<: *base` is no key of its own
+                    continue
                 key = self.construct_object(key_node, deep=deep)
-                if key in keys:
-                    raise _DuplicateKey(key, key_node.start_mark.line + 1)
-                keys.add(key)
+                try:
+                    if key in keys:
+                        raise _DuplicateKey(key, key_node.start_mark.line + 1)
+                    keys.add(key)
+                except TypeError:  # an unhashable key: SafeLoader's own error names it
+                    break
             return super().construct_mapping(node, deep=deep)
 
     return UniqueKeyLoader

@@ -99,10 +99,12 @@ class Logger:
             return {"return": math.nan, "discounted_return": math.nan, "success_rate": math.nan,
                     "episode_length": math.nan}
         n = len(self.recent)
+        # Episodes resumed from a checkpoint that predates the discounted return are unknown
+        # (NaN); the first known ones are the short episodes, so wait for half the window.
         known = [r[3] for r in self.recent if not math.isnan(r[3])]
         return {
             "return": sum(r[0] for r in self.recent) / n,
-            "discounted_return": sum(known) / len(known) if known else math.nan,
+            "discounted_return": sum(known) / len(known) if 2 * len(known) >= n else math.nan,
             "success_rate": sum(r[1] for r in self.recent) / n,
             "episode_length": sum(r[2] for r in self.recent) / n,
         }

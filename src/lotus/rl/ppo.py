@@ -180,6 +180,7 @@ class PPO:
 
     def reset(self, seed: int | None = None) -> None:
         self.obs, _ = self.env.reset(seed=seed)
+        self.discounted[:], self.discount[:] = 0.0, 1.0  # every episode starts afresh
 
     # ------------------------------------------------------------------ rollout
 

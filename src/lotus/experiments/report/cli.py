@@ -213,8 +213,13 @@ GEN_NOTE = ("Mean ± std of the total return over the evaluation episodes of all
 
 
 def _curve_note(metric: list[str], window: int) -> str:
-    what = ("discounted return" if metric == ["discounted_return"] else
-            "return (undiscounted: a run's progress.csv predates the discounted_return column)")
+    if metric == ["discounted_return"]:
+        what = "discounted return"
+    elif metric == ["return"]:
+        what = "return (undiscounted: runs older than the discounted_return column)"
+    else:
+        what = ("discounted return, or the undiscounted return in a panel with a run older than "
+                "the discounted_return column (the axis label says which)")
     what += ", the logger's mean over the last 100 finished training episodes"
     return (f"y: {what}; x: environment frames. Line: mean over seeds; band: min-max over "
             f"seeds; each seed smoothed by a trailing rolling mean of {window} logged updates and "

@@ -119,6 +119,19 @@ class RunData:
                 raise ReportError(f"{path}: not valid JSON ({error})") from None
         return self._cache[key]
 
+    def config(self) -> dict[str, Any]:
+        """The run's resolved ``config.yaml`` (empty if there is none)."""
+        if "config" not in self._cache:
+            import yaml
+
+            path = self.run_dir / "config.yaml"
+            try:
+                self._cache["config"] = (yaml.safe_load(path.read_text()) or {}
+                                         if path.is_file() else {})
+            except yaml.YAMLError as error:
+                raise ReportError(f"{path}: not valid YAML ({error})") from None
+        return self._cache["config"]
+
     def curve(self) -> list[dict[str, float]]:
         """``progress.csv`` as rows of floats (empty if there is none)."""
         from lotus.experiments.logger import read_csv

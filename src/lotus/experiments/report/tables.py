@@ -160,6 +160,20 @@ def subgoals(task: str) -> int:
     return sum(1 for f in subformulas(parse(task)) if f.op == "eventually")
 
 
+def _eval_timeout(run: Any, split: str) -> int | None:
+    """The episode step limit ``split`` was evaluated with: its ``--env-option timeout``, else
+    the training env's, else LetterWorld's default; None where unknown (another env)."""
+    data = run.eval_file(split) or {}
+    given = (data.get("env_options") or {}).get("timeout")
+    if given is None:
+        given = (run.config().get("env", {}).get("options") or {}).get("timeout")
+    if given is None and run.env == "letterworld":
+        from lotus.envs.letterworld import DEFAULT_TIMEOUT
+
+        given = DEFAULT_TIMEOUT
+    return None if given is None else int(given)
+
+
 def long_rows(sweep: Sweep, limit: int | None = None) -> list[dict[str, Any]]:
     """Table XIII: per env × method, the ``long`` split by number of sub-goals (``n``) and over
     all of them (``n = all``). Runs whose ``long.json`` has no per-episode records (``lotus eval``
@@ -167,16 +181,23 @@ def long_rows(sweep: Sweep, limit: int | None = None) -> list[dict[str, Any]]:
 
     ``limit``: score the episodes as if the timeout had been ``limit`` steps: an episode that
     took longer counts with return 0, what a LetterWorld timeout gives (its reward is only at the
-    deciding step). Exact per episode, since nothing the agent sees depends on the timeout; needs
-    the per-episode records."""
+    deciding step). Exact per episode, since nothing the agent sees depends on the timeout. It
+    needs the per-episode records and a limit below the timeout they were evaluated with; the
+    runs that lack either are left out, and the rows' ``note`` says so."""
     rows = []
     for env in sweep.envs():
         runs = [r for r in sweep.runs if r.env == env and "long" in r.splits()]
         for method in order_methods(r.method for r in runs):
             by_n: dict[Any, dict[int, list[float]]] = defaultdict(lambda: defaultdict(list))
-            summaries = []
+            summaries, unscored = [], []
             for run in (r for r in runs if r.method == method):
                 records = run.episodes("long")
+                timeout = _eval_timeout(run, "long")
+                if limit is not None and (not records or (timeout is not None
+                                                          and limit >= timeout)):
+                    unscored.append(f"seed {run.seed}" + (f" (evaluated with {timeout} steps)"
+                                                          if records else " (no episodes)"))
+                    continue
                 if records:
                     for rec in records:
                         ret = float(rec["return"])
@@ -184,12 +205,17 @@ def long_rows(sweep: Sweep, limit: int | None = None) -> list[dict[str, Any]]:
                             ret = 0.0
                         for key in (subgoals(rec["task"]), "all"):
                             by_n[key][run.seed].append(ret)
-                elif limit is None:
+                else:
                     summaries.append(run.eval_file("long") or {})
+            note = f"not scored within {limit} steps: {', '.join(unscored)}" if unscored else ""
             for n, per_seed in sorted(by_n.items(),
                                       key=lambda kv: (kv[0] == "all", str(kv[0]).zfill(4))):
                 rows.append({"env": env, "method": method, "limit": limit or "",
-                             "n": n, **_stats(per_seed)})
+                             "n": n, **_stats(per_seed), **({"note": note} if note else {})})
+            if unscored and not by_n:  # nothing to score: a row that says why
+                rows.append({"env": env, "method": method, "limit": limit, "n": "all",
+                             "mean": None, "std": None, "n_episodes": 0, "n_seeds": 0,
+                             "seed_mean_std": None, "note": note})
             if summaries and "all" not in by_n:  # summaries only: their mean of means
                 means = [s["return"]["mean"] for s in summaries if s.get("return")]
                 stds = [s["return"]["std"] for s in summaries if s.get("return")]
@@ -216,7 +242,8 @@ def long_markdown(rows: list[dict[str, Any]]) -> str:
         methods = order_methods(r["method"] for r in mine)
         keys = sorted({r["n"] for r in mine}, key=lambda n: (n == "all", str(n).zfill(4)))
         by = {(r["method"], r["n"]): r for r in mine}
-        body = [[str(n), *(cell(by[m, n]["mean"], by[m, n]["std"]) if (m, n) in by else "–"
+        body = [[str(n), *(cell(by[m, n]["mean"], by[m, n]["std"])
+                           if (m, n) in by and by[m, n]["mean"] is not None else "–"
                            for m in methods)] for n in keys]
         header = ["Sub-goals", *(label(m) for m in methods)]
         notes = sorted({f"{label(r['method'])}: {r['note']}" for r in mine if r.get("note")})
