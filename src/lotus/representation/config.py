@@ -1,6 +1,9 @@
 """``RepresentationConfig``: every knob of the LOTUS add-on, validated on construction.
 
-The defaults are reasoned starting points, not measured optima (they are to be tuned):
+The defaults are reasoned choices, checked by a one-seed screen on partially-ordered LetterWorld
+tasks (docs/results.md §2, results/lotus-study/sensitivity): every key moved down and up from its
+default (weights, ϱ's initial value, pairing, dynamics size, R̃ signal) stayed within the default's
+own seed-to-seed spread, so none was changed:
 
 - ``encoder_grad="tlpg+bisim"``: LOTUS as published; the RL loss does not reach the encoder.
 - ``tlpg_weight=0.1``: the TLPG gradient on the mean is r̃·ε/ϱ per dimension, i.e. ~10× r̃ at
