@@ -3,6 +3,7 @@ sequence baselines, Kuo et al.'s LSTM) and a Transformer encoder (T2TL, Zhang et
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Sequence
 
 import torch
@@ -121,14 +122,12 @@ def length_buckets(lengths: Sequence[int], bucket_cost: int | None = None
     minimise the padded tokens plus ``bucket_cost`` per bucket (an exact dynamic programme over
     the distinct lengths: in an optimal split each bucket is a range of them). None when one
     bucket is best."""
-    if len(set(lengths)) < 2:
+    rows_of = Counter(lengths)
+    if len(rows_of) < 2:
         return None
     bucket_cost = BUCKET_COST if bucket_cost is None else bucket_cost
-    distinct = sorted(set(lengths))
-    count = [0] * len(distinct)
-    where = {n: k for k, n in enumerate(distinct)}
-    for n in lengths:
-        count[where[n]] += 1
+    distinct = sorted(rows_of)
+    count = [rows_of[n] for n in distinct]
     # best[j]: the cost of the rows with the j shortest distinct lengths; cut[j]: its last bucket
     best, cut = [0.0] + [float("inf")] * len(distinct), [0] * (len(distinct) + 1)
     for j in range(1, len(distinct) + 1):

@@ -122,14 +122,10 @@ class RunData:
     def config(self) -> dict[str, Any]:
         """The run's resolved ``config.yaml`` (empty if there is none)."""
         if "config" not in self._cache:
-            import yaml
+            from lotus.experiments.config import load_file
 
             path = self.run_dir / "config.yaml"
-            try:
-                self._cache["config"] = (yaml.safe_load(path.read_text()) or {}
-                                         if path.is_file() else {})
-            except yaml.YAMLError as error:
-                raise ReportError(f"{path}: not valid YAML ({error})") from None
+            self._cache["config"] = load_file(path) if path.is_file() else {}
         return self._cache["config"]
 
     def curve(self) -> list[dict[str, float]]:

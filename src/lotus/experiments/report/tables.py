@@ -10,6 +10,7 @@ one-seed cell can be checked against its file. ``seed_mean_std`` (CSV only) is t
 from __future__ import annotations
 
 import csv
+import functools
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
@@ -152,6 +153,7 @@ def generalisation_markdown(rows: list[dict[str, Any]], splits: tuple[str, ...] 
 # --------------------------------------------------------------------------- long tasks
 
 
+@functools.lru_cache(maxsize=4096)  # every --long-limits table counts the same tasks again
 def subgoals(task: str) -> int:
     """Sub-goals of a Long task ``F (t1 & F (t2 & ...))``: its ``F`` nodes (a step that is the
     ``|`` of two propositions is still one sub-goal)."""
