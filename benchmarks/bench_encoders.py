@@ -87,7 +87,8 @@ def main() -> None:
         torch.manual_seed(args.seed)
         enc = encoders.make(name, vocab).to(device)
         n_params = sum(p.numel() for p in enc.parameters() if p.requires_grad)
-        nodes = enc.prepare(distinct).num_nodes if enc.input_kind == "graph" else "-"
+        # Automaton encoders prepare automata or paths, not formula graphs: no node count.
+        nodes = getattr(enc.prepare(distinct), "num_nodes", "-")
 
         def rollout(enc=enc):
             with torch.no_grad():

@@ -591,6 +591,38 @@ def test_length_buckets_split_only_where_a_pass_pays_for_itself() -> None:
         _make("transformer", bucketed="false")
 
 
+# --------------------------------------------------------------------------- recurrent encoders
+
+
+@pytest.mark.parametrize("name", ["lstm", "gru"])
+@pytest.mark.parametrize(("layers", "bidirectional"), [(2, True), (1, True), (3, False)])
+def test_recurrent_dense_path_computes_the_packed_rnn(name: str, layers: int,
+                                                      bidirectional: bool) -> None:
+    """The per-direction dense passes equal PyTorch's own RNN on a packed batch, outputs and
+    gradients, on sequences of many lengths (the reversal and the final states are where
+    padding could leak in)."""
+    from torch.nn.utils.rnn import pack_padded_sequence
+
+    enc = _make(name, num_layers=layers, bidirectional=bidirectional)
+    inputs = enc.prepare([formula_by_id(int(i)) for i in np.unique(_batch(3, 60))])
+    assert len(set(inputs.lengths.tolist())) > 5
+    weights = torch.linspace(-1, 1, inputs.num_graphs * enc.output_dim)
+    dense = enc(inputs)
+    (dense.flatten() * weights).sum().backward()
+    dense_grads = [p.grad.clone() for p in enc.parameters()]
+    enc.zero_grad()
+
+    packed = pack_padded_sequence(enc.embed(inputs.tokens), inputs.lengths, batch_first=True,
+                                  enforce_sorted=False)
+    state = enc.rnn(packed)[1]
+    final = (state[0] if name == "lstm" else state)[-enc.directions:]
+    reference = final.transpose(0, 1).reshape(inputs.num_graphs, -1)
+    (reference.flatten() * weights).sum().backward()
+    torch.testing.assert_close(dense, reference, rtol=1e-5, atol=1e-6)
+    for a, p in zip(dense_grads, enc.parameters(), strict=True):
+        torch.testing.assert_close(a, p.grad, rtol=1e-4, atol=1e-5)
+
+
 def test_hgt_relation_linears_compute_pygs_hetero_linear() -> None:
     from torch_geometric.nn import HeteroLinear
 

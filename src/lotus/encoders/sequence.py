@@ -8,7 +8,6 @@ from collections.abc import Sequence
 
 import torch
 from torch import Tensor, nn
-from torch.nn.utils.rnn import pack_padded_sequence
 
 from lotus.encoders.attention import sinusoid
 from lotus.encoders.base import TaskEncoder, TokenInputs, check_choice, check_positive
@@ -38,13 +37,45 @@ class RecurrentEncoder(TaskEncoder):
         self.directions = directions
 
     def forward(self, inputs: TokenInputs) -> Tensor:
-        # Packing makes the backward direction start at each sequence's last real token.
-        packed = pack_padded_sequence(self.embed(inputs.tokens), inputs.lengths.cpu(),
-                                      batch_first=True, enforce_sorted=False)
-        _, state = self.rnn(packed)
-        final = state[0] if isinstance(state, tuple) else state  # LSTM: (h, c)
-        last = final[-self.directions:]  # the last layer's directions, [dirs, D, hidden]
-        return last.transpose(0, 1).reshape(last.shape[1], -1)
+        # The same function as ``self.rnn`` on a packed batch, computed layer by layer and
+        # direction by direction on dense, time-major tensors: the backward direction reads each
+        # sequence reversed in place, so it too starts at the last real token and the right
+        # padding comes after. On the CPU dense input takes oneDNN's fused RNN kernels; a packed
+        # batch runs one autograd step per time step, ~5x slower in forward + backward.
+        x = self.embed(inputs.tokens).transpose(0, 1)  # [L, D, E]
+        steps, batch = x.shape[:2]
+        lengths = inputs.lengths.to(x.device)
+        time = torch.arange(steps, device=x.device)[:, None]
+        column = torch.arange(batch, device=x.device)
+        source = torch.where(time < lengths, lengths - 1 - time, time)  # reversal, [L, D]
+        reverse = (source * batch + column).reshape(-1)
+        last = (lengths - 1) * batch + column
+        suffixes = ("", "_reverse")[: self.directions]
+        for layer in range(self.rnn.num_layers):
+            outputs = []
+            for suffix in suffixes:
+                inp = x if not suffix else _rows(x, reverse).view(steps, batch, -1)
+                outputs.append(self._run_layer(inp, f"l{layer}{suffix}"))
+            # Undo the reversal, so both directions' outputs line up by position.
+            x = torch.cat([outputs[0]] + [_rows(y, reverse).view(steps, batch, -1)
+                                          for y in outputs[1:]], 2)
+        # Each direction's final state is its output after its last real step.
+        return torch.cat([_rows(y, last) for y in outputs], 1)
+
+    def _run_layer(self, x: Tensor, name: str) -> Tensor:
+        """One direction of one layer, with ``self.rnn``'s parameters for it (``name``:
+        ``l0``, ``l0_reverse``, ...), so checkpoints of the packed version load unchanged."""
+        params = [getattr(self.rnn, f"{kind}_{name}")
+                  for kind in ("weight_ih", "weight_hh", "bias_ih", "bias_hh")]
+        h0 = x.new_zeros(1, x.shape[1], self.rnn.hidden_size)
+        if self.cell == "lstm":
+            return torch.lstm(x, (h0, h0), params, True, 1, 0.0, self.training, False, False)[0]
+        return torch.gru(x, h0, params, True, 1, 0.0, self.training, False, False)[0]
+
+
+def _rows(x: Tensor, index: Tensor) -> Tensor:
+    """Rows ``index`` of a time-major ``x`` [L, D, F] read as L*D rows of F: [len(index), F]."""
+    return x.reshape(-1, x.shape[-1]).index_select(0, index)
 
 
 class LSTMEncoder(RecurrentEncoder):
