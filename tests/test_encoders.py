@@ -635,6 +635,13 @@ def test_hgt_relation_linears_compute_pygs_hetero_linear() -> None:
     fast.__class__ = _SegmentLoopLinear
     types = torch.tensor([0, 0, 2, 2, 2, 5])  # types 1, 3 and 4 empty
     x = torch.randn(6, 8)
-    torch.testing.assert_close(fast(x, types), reference(x, types))
+    weights = torch.randn(6, 5)
+    grads = []
+    for layer in (fast, reference):
+        xg = x.clone().requires_grad_()
+        out = layer(xg, types)
+        grads.append((out, *torch.autograd.grad((out * weights).sum(), [xg, layer.weight])))
+    for a, b in zip(*grads, strict=True):  # outputs, input and weight gradients
+        torch.testing.assert_close(a, b)
     assert all(isinstance(m, _SegmentLoopLinear) for conv in _make("hgt").convs
                for m in (conv.k_rel, conv.v_rel))

@@ -28,18 +28,19 @@ NODE_KINDS = ("proposition", "constant", "unary", "binary")
 
 
 class _SegmentLoopLinear(HeteroLinear):
-    """PyG's ``HeteroLinear`` with its fallback (no pyg-lib, as here) loop made cheap: the segment
-    bounds are read once as Python ints and empty types are skipped. PyG's loop slices by 0-d
-    tensors, one host sync each, over all 16 edge types; under cProfile that loop was a third
-    of HGT's rollout time. Same parameters and result."""
+    """PyG's ``HeteroLinear`` with its fallback (no pyg-lib, as here) loop made cheap. The segment
+    bounds are read once as Python ints: PyG's loop slices by 0-d tensors, one host sync each,
+    over all 16 edge types, and under cProfile that loop was a third of HGT's rollout time. The
+    rows are split and the results concatenated, and the weights unbound: the backward of a
+    split or an unbind is one concatenation, where each slice's or index's backward writes a
+    zero-filled gradient of the whole input. Same parameters and result."""
 
     def forward_naive(self, x: Tensor, type_ptr: Tensor) -> Tensor:
-        out = x.new_empty(x.size(0), self.out_channels)
         bounds = type_ptr.tolist()
-        for i, (start, end) in enumerate(itertools.pairwise(bounds)):
-            if end > start:
-                out[start:end] = x[start:end] @ self.weight[i]
-        return out
+        sizes = [end - start for start, end in itertools.pairwise(bounds)]
+        parts = [rows @ weight for rows, weight
+                 in zip(x.split(sizes), self.weight.unbind(0), strict=True) if rows.shape[0]]
+        return torch.cat(parts) if parts else x.new_empty(0, self.out_channels)
 
 
 RELATIONS = {EDGE_UNARY: "unary", EDGE_LEFT: "left", EDGE_RIGHT: "right", EDGE_SELF: "self"}
