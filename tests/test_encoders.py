@@ -594,16 +594,14 @@ def test_length_buckets_split_only_where_a_pass_pays_for_itself() -> None:
 # --------------------------------------------------------------------------- recurrent encoders
 
 
-@pytest.mark.parametrize("name", ["lstm", "gru"])
 @pytest.mark.parametrize(("layers", "bidirectional"), [(2, True), (1, True), (3, False)])
-def test_recurrent_dense_path_computes_the_packed_rnn(name: str, layers: int,
-                                                      bidirectional: bool) -> None:
-    """The per-direction dense passes equal PyTorch's own RNN on a packed batch, outputs and
+def test_lstm_dense_path_computes_the_packed_lstm(layers: int, bidirectional: bool) -> None:
+    """The per-direction dense passes equal PyTorch's own LSTM on a packed batch, outputs and
     gradients, on sequences of many lengths (the reversal and the final states are where
     padding could leak in)."""
     from torch.nn.utils.rnn import pack_padded_sequence
 
-    enc = _make(name, num_layers=layers, bidirectional=bidirectional)
+    enc = _make("lstm", num_layers=layers, bidirectional=bidirectional)
     inputs = enc.prepare([formula_by_id(int(i)) for i in np.unique(_batch(3, 60))])
     assert len(set(inputs.lengths.tolist())) > 5
     weights = torch.linspace(-1, 1, inputs.num_graphs * enc.output_dim)
@@ -615,7 +613,7 @@ def test_recurrent_dense_path_computes_the_packed_rnn(name: str, layers: int,
     packed = pack_padded_sequence(enc.embed(inputs.tokens), inputs.lengths, batch_first=True,
                                   enforce_sorted=False)
     state = enc.rnn(packed)[1]
-    final = (state[0] if name == "lstm" else state)[-enc.directions:]
+    final = state[0][-enc.directions:]  # (h, c): the last layer's h
     reference = final.transpose(0, 1).reshape(inputs.num_graphs, -1)
     (reference.flatten() * weights).sum().backward()
     torch.testing.assert_close(dense, reference, rtol=1e-5, atol=1e-6)

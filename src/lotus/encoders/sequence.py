@@ -8,6 +8,7 @@ from collections.abc import Sequence
 
 import torch
 from torch import Tensor, nn
+from torch.nn.utils.rnn import pack_padded_sequence
 
 from lotus.encoders.attention import sinusoid
 from lotus.encoders.base import TaskEncoder, TokenInputs, check_choice, check_positive
@@ -37,11 +38,24 @@ class RecurrentEncoder(TaskEncoder):
         self.directions = directions
 
     def forward(self, inputs: TokenInputs) -> Tensor:
-        # The same function as ``self.rnn`` on a packed batch, computed layer by layer and
-        # direction by direction on dense, time-major tensors: the backward direction reads each
-        # sequence reversed in place, so it too starts at the last real token and the right
-        # padding comes after. On the CPU dense input takes oneDNN's fused RNN kernels; a packed
-        # batch runs one autograd step per time step, ~5x slower in forward + backward.
+        if self.cell == "lstm":
+            return self._dense_lstm(inputs)
+        # Packing makes the backward direction start at each sequence's last real token.
+        packed = pack_padded_sequence(self.embed(inputs.tokens), inputs.lengths.cpu(),
+                                      batch_first=True, enforce_sorted=False)
+        final = self.rnn(packed)[1]
+        last = final[-self.directions:]  # the last layer's directions, [dirs, D, hidden]
+        return last.transpose(0, 1).reshape(last.shape[1], -1)
+
+    def _dense_lstm(self, inputs: TokenInputs) -> Tensor:
+        """What ``self.rnn`` computes on a packed batch, layer by layer and direction by direction
+        on dense, time-major tensors. The backward direction reads each sequence reversed in
+        place, so it too starts at the last real token, and the right padding comes after.
+
+        Why: on the CPU a dense LSTM takes oneDNN's fused kernels, while a packed batch runs one
+        autograd step per time step, ~3x slower in forward + backward on PPO minibatches. The
+        GRU has no such kernel in PyTorch, and padding only adds work to it, so it stays packed.
+        """
         x = self.embed(inputs.tokens).transpose(0, 1)  # [L, D, E]
         steps, batch = x.shape[:2]
         lengths = inputs.lengths.to(x.device)
@@ -55,22 +69,20 @@ class RecurrentEncoder(TaskEncoder):
             outputs = []
             for suffix in suffixes:
                 inp = x if not suffix else _rows(x, reverse).view(steps, batch, -1)
-                outputs.append(self._run_layer(inp, f"l{layer}{suffix}"))
+                outputs.append(self._lstm_layer(inp, f"l{layer}{suffix}"))
             # Undo the reversal, so both directions' outputs line up by position.
             x = torch.cat([outputs[0]] + [_rows(y, reverse).view(steps, batch, -1)
                                           for y in outputs[1:]], 2)
         # Each direction's final state is its output after its last real step.
         return torch.cat([_rows(y, last) for y in outputs], 1)
 
-    def _run_layer(self, x: Tensor, name: str) -> Tensor:
+    def _lstm_layer(self, x: Tensor, name: str) -> Tensor:
         """One direction of one layer, with ``self.rnn``'s parameters for it (``name``:
-        ``l0``, ``l0_reverse``, ...), so checkpoints of the packed version load unchanged."""
+        ``l0``, ``l0_reverse``, ...), so checkpoints of either path load in the other."""
         params = [getattr(self.rnn, f"{kind}_{name}")
                   for kind in ("weight_ih", "weight_hh", "bias_ih", "bias_hh")]
         h0 = x.new_zeros(1, x.shape[1], self.rnn.hidden_size)
-        if self.cell == "lstm":
-            return torch.lstm(x, (h0, h0), params, True, 1, 0.0, self.training, False, False)[0]
-        return torch.gru(x, h0, params, True, 1, 0.0, self.training, False, False)[0]
+        return torch.lstm(x, (h0, h0), params, True, 1, 0.0, self.training, False, False)[0]
 
 
 def _rows(x: Tensor, index: Tensor) -> Tensor:
