@@ -297,16 +297,58 @@ def test_cdfa_trains_on_zones(tmp_path) -> None:
 
 
 def test_dfa_follows_zone_env_tasks() -> None:
-    envs = make_zone_task_vec(2, "Until_1_2_1_1", episode_length=20)
+    """dfa's index is the state the task's automaton reaches on the env's own labels, episode after
+    episode. The robot drives straight through a row of zones, one per colour, so labels come
+    every few steps and episodes end by success, violation and timeout."""
+    # Colours no other test uses: dfa_state's registry (keyed by the label set) starts empty.
+    envs = make_zone_task_vec(2, "Until_1_2_1_1", episode_length=120,
+                              colours=("blue", "green", "cyan", "magenta"), zones_per_colour=1,
+                              zone_positions=((0.35, 0), (0.85, 0), (1.35, 0), (1.85, 0)),
+                              robot_start=(0, 0, 0))
     vocab = Vocabulary(envs.propositions)
     dfa, cdfa = encoders.make("dfa", vocab), encoders.make("cdfa", vocab)
+    labels = vocabulary_labels(vocab)
+    # A formula's index is its state in the first automaton that held it (lotus.encoders.dfa):
+    # a task met as a progression of an earlier one keeps that earlier automaton's index.
+    owner: dict = {}
+
+    def start(task):
+        if task not in owner:
+            automaton = ProgressionDFA(task, labels)
+            for f in automaton.states:
+                owner.setdefault(f, automaton)
+        return owner[task], owner[task].index(task)
+
     obs, _ = envs.reset(seed=0)
-    rng = np.random.default_rng(0)
-    for _ in range(25):  # crosses an auto-reset
+    runs = [start(formula_by_id(int(t))) for t in obs["task"]]
+    ends = np.zeros(2, dtype=np.int64)
+    outcomes = set()
+    followed = 0  # checks where the index came from running the episode's own automaton
+    for _ in range(300):
+        for i in range(2):
+            formula = formula_by_id(int(obs["task"][i]))
+            automaton, state = runs[i]
+            assert formula is automaton.states[state]  # the env progresses as the automaton runs
+            holder = owner[formula]
+            expected = state if holder is automaton else holder.index(formula)
+            assert dfa.state_indices([formula])[0] == expected
+            followed += int(holder is automaton and state > 0 and ends[i] > 0)
         with torch.no_grad():
-            assert dfa.encode_ids(obs["task"]).shape == (2, 32)
-            assert cdfa.encode_ids(obs["task"]).shape == (2, 32)
-        obs, *_ = envs.step(rng.uniform(-1, 1, (2, 2)))
+            assert dfa.encode_ids(obs["task"]).shape == cdfa.encode_ids(obs["task"]).shape == (
+                2, 32)
+        obs, _, terminated, truncated, info = envs.step(np.tile([1.0, 0.0], (2, 1)))
+        for i in range(2):
+            automaton, state = runs[i]
+            state = automaton.step(state, envs.label_sets[int(info["label"][i])])
+            runs[i] = automaton, state
+            if terminated[i] or truncated[i]:  # auto-reset: the next task starts in its automaton
+                final = formula_by_id(int(info["final_obs"]["task"][i]))
+                assert final is automaton.states[state]
+                outcomes.add("timeout" if truncated[i] else final.text)
+                runs[i] = start(formula_by_id(int(obs["task"][i])))
+                ends[i] += 1
+    assert (ends >= 3).all() and outcomes == {"timeout", TRUE.text, FALSE.text}
+    assert followed >= 20
 
 
 def test_cdfa_resume_in_a_new_process_is_bit_identical(tmp_path) -> None:

@@ -48,7 +48,8 @@ def test_splits_table_has_every_named_split(capsys) -> None:
     (("tasks", "progress", "F (a &"), "position 6"),
     (("tasks", "sample", "Bogus_1_2"), "unknown task family 'Bogus'"),
     (("tasks", "sample", "Until_1_3_1_2", "-n", "0"), "-n must be at least 1"),
-    (("tasks", "dfa", "F a & F b & F c", "--max-states", "3"), "3"),
+    (("tasks", "dfa", "F a & F b & F c", "--max-states", "3"),
+     "automaton of 'F a & F b & F c' has more than 3 states"),
 ])
 def test_user_errors_are_one_line_and_exit_2(capsys, argv, needle) -> None:
     code, out, err = run(capsys, *argv)

@@ -223,8 +223,21 @@ def test_ppo_stores_the_chosen_path_and_updates_on_it() -> None:
         formula_ids = (-buf.tasks[t] - 1) // enc.max_paths
         again = agent.select_tasks(buf.obs[t], formula_ids)  # same weights: same choice
         np.testing.assert_array_equal(again, buf.tasks[t])
-    stats = ppo.update()
-    assert np.isfinite(stats["loss"])
+    # The update's forward pass on the stored choice ids gives the rollout's log-probabilities:
+    # the first minibatch, still at the rollout's weights, has PPO ratio 1.
+    seen = []
+
+    def probe(a, mb, out):
+        gap = (a.log_prob(out.dist, mb.actions) - mb.log_probs).abs().max().item()
+        seen.append(gap)
+        return {}
+
+    ppo.extra_losses.append(probe)
+    before = [p.detach().clone() for p in enc.parameters()]
+    ppo.update()
+    assert len(seen) == 2 and seen[0] < 1e-5
+    # The RL loss on the chosen paths' embeddings trains the encoder.
+    assert any(not torch.equal(b, p) for b, p in zip(before, enc.parameters(), strict=True))
 
 
 def _config(out, tasks: str = "Eventually_1_2_1_2", updates: int = 3) -> Config:
@@ -242,8 +255,12 @@ def test_training_and_evaluating_deepltl_on_letterworld(tmp_path) -> None:
     run = train(_config(tmp_path / "run"))
     assert run.updates == 3 and len(run.history) == 3
     assert all(np.isfinite(float(r["loss"])) for r in run.history)
-    result = run.evaluate(tasks="Until_1_2_1_1", episodes=4)
-    assert result["episodes"] == 4 and 0.0 <= result["success_rate"] <= 1.0
+    result = run.evaluate(tasks="Until_1_2_1_1", episodes=4, keep_episodes=True)
+    records = result["records"]
+    assert result["episodes"] == len(records) == 4
+    # LetterWorld pays 1 exactly on success, and never otherwise (0 or -1).
+    assert [r["success"] for r in records] == [r["return"] == 1.0 for r in records]
+    assert result["success_rate"] == pytest.approx(np.mean([r["success"] for r in records]))
 
 
 def test_a_deepltl_curriculum_run_resumes_bit_identically(tmp_path) -> None:

@@ -340,9 +340,17 @@ def test_batch_dag_registry_starts_afresh_when_full(monkeypatch, vocab):
     import lotus.ltl.graph as graph_module
 
     monkeypatch.setattr(graph_module, "DAG_REGISTRY_SIZE", 3)
+    monkeypatch.setattr(graph_module, "_DAG_REGISTRIES", {})
     pool = _formulas()
-    first = batch_dag(pool[:4], vocab)
+    assert pool[6].text == "k"
+    batch_dag([pool[6]], vocab)
+    small = graph_module._DAG_REGISTRIES[vocab]
+    first = batch_dag(pool[:4], vocab)  # within the bound before: the same registry, grown
+    assert graph_module._DAG_REGISTRIES[vocab] is small
+    assert small.size == 1 + first.num_nodes > 3
     again = batch_dag(pool[:4], vocab)  # past the bound: a new registry, the same batch
+    fresh = graph_module._DAG_REGISTRIES[vocab]
+    assert fresh is not small and fresh.size == again.num_nodes == first.num_nodes
     assert np.array_equal(np.sort(first.node_tokens), np.sort(again.node_tokens))
     for d in range(4):
         assert (_tree_from_dag(first, int(first.roots[d]))

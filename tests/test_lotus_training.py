@@ -88,7 +88,12 @@ def test_each_variant_trains_and_logs_its_losses(tmp_path, name):
     for column in REP_COLUMNS:
         assert column in header, column
         assert all(math.isfinite(r[column]) for r in run.history), column
-    assert 0.01 <= last["task_std_min"] <= last["task_std_max"] <= 1.0
+    # The logged ϱ is the trained agent's (to the log's 6 digits), and training moved it off its
+    # init: the routed terms (TLPG in every variant here) train ϱ.
+    std = run.agent.representation.policy.std.detach()
+    for stat in ("min", "max", "mean"):
+        assert last[f"task_std_{stat}"] == pytest.approx(float(getattr(std, stat)()), rel=1e-5)
+    assert not torch.allclose(std, torch.full_like(std, rcfg.init_std), rtol=0, atol=1e-6)
     assert rcfg.gamma == run.config.ppo.gamma == 0.94  # the RL discount unless set
     # Only routed terms are in the loss: TLPG everywhere; bisimulation in the lotus family only.
     assert "rep_tlpg" in header

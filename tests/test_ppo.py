@@ -136,21 +136,32 @@ def test_encoder_gradients_come_from_the_rl_loss(task_grad):
 
 
 def test_extra_loss_hooks_are_added_and_logged():
-    _, ppo = build(tiny_config(encoder__name="rgcn", env__tasks="Until_1_1_1_1"))
-    grads = []
+    cfg = tiny_config(encoder__name="rgcn", env__tasks="Until_1_1_1_1")
+    plain_agent, plain = build(cfg)
+    plain.collect()
+    plain.update()
+
+    agent, ppo = build(cfg)
+    terms = []
 
     def hook(agent, mb, out):
         # A representation add-on sees the encoder output with its graph intact.
         assert out.task_embedding.requires_grad
         assert mb.rewards.shape == mb.ends.shape == mb.values.shape
-        term = 0.0 * out.task_embedding.pow(2).mean()
-        grads.append(term)
+        term = out.task_embedding.pow(2).mean()
+        terms.append(float(term.detach()))
         return {"probe": term}
 
     ppo.extra_losses.append(hook)
     ppo.collect()
+    # Same seed, same rollout: any difference after the update comes from the hook's term.
+    np.testing.assert_array_equal(ppo.buffer.actions, plain.buffer.actions)
     stats = ppo.update()
-    assert "probe" in stats and len(grads) == 4 * (32 * 8 // 64)
+    assert len(terms) == 4 * (32 * 8 // 64)
+    assert stats["probe"] == pytest.approx(np.mean(terms), rel=1e-6)
+    moved = [not torch.equal(p, q) for p, q in zip(agent.encoder.parameters(),
+                                                    plain_agent.encoder.parameters(), strict=True)]
+    assert any(moved)  # the term reached the backward pass and the encoder's gradients
 
 
 def test_embedding_cache_equals_direct_encoding():

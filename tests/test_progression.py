@@ -15,7 +15,6 @@ step it is violated, and before that the progressed formula is the model's remai
 from __future__ import annotations
 
 import functools
-import importlib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -40,6 +39,7 @@ from lotus.ltl import (
     progress_word,
     prop,
 )
+from lotus.ltl.samplers import make_sampler
 
 LETTERS = "abcdefghijkl"
 a, b, c = prop("a"), prop("b"), prop("c")
@@ -461,22 +461,13 @@ def read_sequences(f: Formula) -> list[list[frozenset[str]]] | None:
     return None if any(p is None for p in parts) else parts  # type: ignore[return-value]
 
 
-def _samplers_module():  # type: ignore[no-untyped-def]
-    try:
-        module = importlib.import_module("lotus.ltl.samplers")
-    except ImportError:
-        return None
-    return module if hasattr(module, "make_sampler") else None
-
-
 SAMPLED = ["Until_1_3_1_2", "Eventually_1_5_1_4", "Until_6_6_1_1", "Eventually_10_15_1_4",
            "Eventually_5_5_8_12"]
 
 
-@pytest.mark.skipif(_samplers_module() is None, reason="lotus.ltl.samplers.make_sampler missing")
 @pytest.mark.parametrize("name", SAMPLED)
 def test_sampled_tasks_end_exactly_when_they_should(name: str) -> None:
-    sampler = _samplers_module().make_sampler(name, list(LETTERS))
+    sampler = make_sampler(name, list(LETTERS))
     rng = np.random.default_rng(20240613)
     for _ in range(200):
         task = sampler.sample(rng)

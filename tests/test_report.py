@@ -30,6 +30,12 @@ def read(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
+def episodes(sweep: Path, method: str, split: str) -> list[dict]:
+    """The evaluation episodes a run wrote."""
+    path = sweep / "runs" / f"{method}-avoidance-s1" / "eval" / f"{split}.json"
+    return json.loads(path.read_text())["records"]
+
+
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("sweep")
@@ -60,35 +66,61 @@ def test_the_generalisation_csv_pools_the_episodes_of_each_method_and_split(swee
         assert float(row["std"]) == pytest.approx(summary["return"]["std"], abs=1e-5)
 
 
-def test_the_generalisation_table_has_the_paper_layout(report):
+def test_the_generalisation_table_has_the_paper_layout(sweep, report):
     text = (report / "generalisation.md").read_text()
     lines = [line for line in text.splitlines() if line.startswith("|")]
     assert "LetterWorld — Avoidance tasks" in text
     assert lines[0] == "| Method | i.i.d. | Depth↑ | seeds |"
-    body = [[c.strip().strip("*") for c in line.strip("|").split("|")] for line in lines[2:]]
+    body = [[c.strip() for c in line.strip("|").split("|")] for line in lines[2:]]
     assert [row[0] for row in body] == ["No LTL", "R-GCN"]
-    for row in body:
-        for cell in row[1:3]:
-            mean, std = (float(x) for x in cell.split("±"))
-            assert -1.0 <= mean <= 1.0 and std >= 0.0
+    csv_rows = {(r["method"], r["split"]): r for r in read(report / "generalisation.csv")}
+    returns = {(m, s): [r["return"] for r in episodes(sweep, m, s)]
+               for m in ("none", "rgcn") for s in SPLITS}
+    for method, row in zip(("none", "rgcn"), body, strict=True):
+        for split, text_cell in zip(SPLITS, row[1:3], strict=True):
+            mine = returns[method, split]
+            expected = f"{np.mean(mine):.3f} ± {np.std(mine):.3f}"
+            csv_row = csv_rows[method, split]
+            assert f"{float(csv_row['mean']):.3f} ± {float(csv_row['std']):.3f}" == expected
+            # Bold marks the best mean of the column.
+            best = max(np.mean(returns[m, split]) for m in ("none", "rgcn"))
+            assert text_cell == (f"**{expected}**" if np.mean(mine) == best else expected)
         assert row[3] == "1"
     assert "All runs of the sweep file(s) are finished" in text
 
 
-def test_the_wilcoxon_table_has_a_row_per_other_method(report):
+def test_the_wilcoxon_table_has_a_row_per_other_method(sweep, report):
+    from scipy.stats import wilcoxon
+
     rows = read(report / "significance.csv")
     assert [(r["method"], r["split"], r["reference"]) for r in rows] == [
         ("none", s, "rgcn") for s in SPLITS]
+    tested = 0
     for row in rows:
-        assert row["n_pairs"] == "8"
-        if row["cell"] != "/":
-            assert 0.0 <= float(row["p_value"]) <= 1.0
+        # Pairs: the same (env, episode) of both runs, on the same task.
+        mine = {(r["env"], r["episode"]): r for r in episodes(sweep, "none", row["split"])}
+        ref = {(r["env"], r["episode"]): r for r in episodes(sweep, "rgcn", row["split"])}
+        assert mine.keys() == ref.keys() and len(mine) == int(row["n_pairs"]) == 8
+        assert all(mine[k]["task"] == ref[k]["task"] for k in mine)
+        x = np.asarray([mine[k]["return"] for k in sorted(mine)])
+        y = np.asarray([ref[k]["return"] for k in sorted(mine)])
+        assert int(row["n_nonzero"]) == np.count_nonzero(x - y)
+        if not np.any(x - y):
+            assert (row["cell"], row["p_value"]) == ("/", "")
+            continue
+        p = wilcoxon(x, y).pvalue
+        assert float(row["p_value"]) == pytest.approx(p, rel=1e-5)  # the CSV keeps 6 digits
+        assert row["cell"] == ("<0.001" if p < 0.001 else f"{p:.3f}")
+        assert float(row["mean_diff"]) == pytest.approx(np.mean(x - y), rel=1e-5)
+        tested += 1
+    assert tested  # the tiny runs differ on some episodes: a real test was run
     text = (report / "significance.md").read_text()
     table = [line for line in text.splitlines() if line.startswith("|")]
-    assert len(table) == 3 and table[2].startswith("| No LTL |")
+    assert len(table) == 3
+    assert table[2] == "| No LTL | " + " | ".join(r["cell"] for r in rows) + " |"
 
 
-def test_the_curves_figure_has_one_panel_per_env_and_task_type(report):
+def test_the_curves_figure_has_one_panel_per_env_and_task_type(sweep, report):
     import matplotlib.image
 
     image = matplotlib.image.imread(report / "curves.png")
@@ -97,9 +129,20 @@ def test_the_curves_figure_has_one_panel_per_env_and_task_type(report):
     assert (report / "curves.svg").read_text().lstrip().startswith("<?xml")
     rows = read(report / "curves.csv")
     assert {(r["env"], r["task_type"]) for r in rows} == {("letterworld", "avoidance")}
-    assert {r["method"] for r in rows} == {"none", "rgcn"}
     assert {r["metric"] for r in rows} == {"discounted_return"}  # every run logged it
-    assert all(float(r["low"]) <= float(r["mean"]) <= float(r["high"]) for r in rows)
+    for method in ("none", "rgcn"):
+        # One seed: the curve is the run's logged discounted return, as a trailing mean over
+        # 5 updates, at every logged frame; the band collapses onto it.
+        logged = [r for r in read(sweep / "runs" / f"{method}-avoidance-s1" / "progress.csv")
+                  if r["discounted_return"] not in ("", "nan")]
+        y = [float(r["discounted_return"]) for r in logged]
+        smooth = [np.mean(y[max(0, i - 4):i + 1]) for i in range(len(y))]
+        mine = [r for r in rows if r["method"] == method]
+        assert [float(r["frames"]) for r in mine] == [float(r["frames"]) for r in logged]
+        for row, expected in zip(mine, smooth, strict=True):
+            for key in ("mean", "low", "high"):
+                assert float(row[key]) == pytest.approx(expected, rel=1e-5, abs=1e-6)
+            assert row["n_seeds"] == "1"
 
 
 def test_curves_fall_back_to_the_return_when_one_run_predates_the_discounted_column(
@@ -124,16 +167,39 @@ def test_curves_fall_back_to_the_return_when_one_run_predates_the_discounted_col
     assert rows and {r["metric"] for r in rows} == {"return"}
 
 
-def test_the_embedding_figure_is_drawn_for_the_rgcn_run(report):
+def test_the_embedding_figure_is_drawn_for_the_rgcn_run(sweep, report):
     import matplotlib.image
+    import torch
 
-    assert matplotlib.image.imread(report / "embeddings.png").ndim == 3
+    from lotus.api import load
+    from lotus.ltl.splits import split_sampler
+
+    image = matplotlib.image.imread(report / "embeddings.png")
+    assert image.ndim == 3 and image.shape[1] > 2.5 * image.shape[0]  # one model: one row of 3
     rows = read(report / "embeddings.csv")
     assert {r["run_id"] for r in rows} == {"rgcn-avoidance-s1"}
     assert len(rows) == 2 * 6  # a 6 x 6 matrix of each metric
-    cosine = np.asarray([[float(v) for v in list(r.values())[6:]] for r in rows
-                         if r["metric"] == "cosine_similarity"])
-    assert np.allclose(np.diag(cosine), 1.0) and np.allclose(cosine, cosine.T)
+    # Recomputed: 20 tasks (--embed-tasks) of each type, the i-th type drawn with seed i, through
+    # the policy's view of the encoder; the matrices compare the types' centroids.
+    kinds = [(t, s) for t in ("avoidance", "partially_ordered")
+             for s in ("iid", "depth", "conjuncts")]
+    agent = load(sweep / "runs" / "rgcn-avoidance-s1").agent
+    centroids = []
+    for i, kind in enumerate(kinds):
+        sampler, rng = split_sampler("letterworld", *kind), np.random.default_rng(i)
+        ids = np.asarray([sampler.sample(rng).id for _ in range(20)])
+        with torch.inference_mode():
+            vectors = agent.eval_embedding(agent.embed_tasks(ids)).numpy().astype(np.float64)
+        centroids.append(vectors.mean(axis=0))
+    c = np.stack(centroids)
+    unit = c / np.linalg.norm(c, axis=1, keepdims=True)
+    expected = {"cosine_similarity": unit @ unit.T,
+                "euclidean_distance": np.linalg.norm(c[:, None] - c[None], axis=-1)}
+    assert [r["type"] for r in rows[:6]] == [f"{t}/{s}" for t, s in kinds]
+    for metric, matrix in expected.items():
+        got = np.asarray([[float(r[f"{t}/{s}"]) for t, s in kinds] for r in rows
+                          if r["metric"] == metric])
+        np.testing.assert_allclose(got, matrix, rtol=1e-5, atol=1e-6)  # the CSV keeps 6 digits
 
 
 def test_the_report_ties_it_together(report):
@@ -183,6 +249,29 @@ def test_a_split_a_method_could_not_take_is_shown_as_not_evaluated(sweep, tmp_pa
     text = tables.generalisation_markdown(rows)
     assert "| R-GCN | " in text and "not evaluated †" in text
     assert "- R-GCN, Conjuncts↑: ValueError: too big" in text
+
+
+def test_runs_of_different_budgets_are_marked_with_their_frames(sweep, tmp_path):
+    """A folder without a sweep file has no budget to check runs against (a sweep copied ahead
+    of running it): a shorter run then counts as finished, and the tables must say so."""
+    copy = _copy(sweep, tmp_path)
+    (copy / "sweep.yaml").unlink()
+    record_path = copy / "runs" / "none-avoidance-s1" / "run.json"
+    record = json.loads(record_path.read_text())
+    record_path.write_text(json.dumps({**record, "frames": 512}))
+    loaded = load_sweeps([copy])
+    rows = tables.generalisation_rows(loaded)
+    assert {(r["method"], r["frames"]) for r in rows} == {("none", "512"), ("rgcn", "1024")}
+    text = tables.generalisation_markdown(rows)
+    assert "| seeds | frames |" in text
+    assert "| No LTL | " in text and " | 1 | 512 |" in text and " | 1 | 1,024 |" in text
+    assert main(["report", str(copy), "--no-embeddings", "--out", str(tmp_path / "r")]) == 0
+    summary = (tmp_path / "r" / "report.md").read_text()
+    assert "- frames per run: 512, 1,024 (mixed budgets" in summary
+    assert "sweep file: –; none in sweep" in summary
+    # One budget: no frames column.
+    assert "frames |" not in tables.generalisation_markdown(
+        tables.generalisation_rows(load_sweeps([sweep])))
 
 
 def test_episodes_with_different_tasks_do_not_pair(sweep, tmp_path):

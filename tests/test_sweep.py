@@ -134,13 +134,17 @@ def test_a_folder_of_another_sweep_is_refused(finished: Path) -> None:
 
 
 def test_a_failing_run_is_recorded_and_the_others_go_on(tmp_path: Path) -> None:
-    bad = {**TINY, "encoders": ["none", "rgcn"],
-           "variants": {"default": {}, "broken": {"encoder": {"options": {"no_such": 1}}}}}
-    records = run_sweep(parse_sweep(bad), tmp_path, workers=2, log=quiet)
-    status = {r["run_id"]: r["status"] for r in records}
-    assert status["none-avoidance-s1"] == "done"
-    assert status["rgcn-broken-avoidance-s1"] == "failed"
-    failed = tmp_path / "runs" / "rgcn-broken-avoidance-s1"
+    # The broken run comes first and one worker runs both: the good one runs after the failure.
+    # One PPO update and one evaluation episode: training itself is tested above.
+    bad = {**TINY, "encoders": ["none"], "frames": 64,
+           "base": {**TINY["base"], "ppo": {"num_steps": 16, "batch_size": 64}},
+           "eval": {"episodes": 1, "seed": 0, "splits": ["iid"]},
+           "variants": {"broken": {"encoder": {"options": {"no_such": 1}}}, "default": {}}}
+    records = run_sweep(parse_sweep(bad), tmp_path, workers=1, log=quiet)
+    assert [(r["run_id"], r["status"]) for r in records] == [
+        ("none-broken-avoidance-s1", "failed"), ("none-avoidance-s1", "done")]
+    assert records[1]["frames"] == 64 and set(records[1]["eval"]) == {"iid"}
+    failed = tmp_path / "runs" / "none-broken-avoidance-s1"
     assert "no_such" in json.loads((failed / "run.json").read_text())["error"]
     assert "Traceback" in (failed / "error.txt").read_text()
 
@@ -172,10 +176,35 @@ def test_cli_lists_runs_and_reports_bad_files_in_one_line(finished: Path, tmp_pa
 
 @pytest.mark.parametrize("path", sorted(Path(__file__).parents[1].glob("configs/sweeps/*.yaml")))
 def test_the_shipped_sweep_files_are_valid(path: Path) -> None:
+    import numpy as np
+
+    from lotus import encoders
+    from lotus.envs.tasks import check_task
+    from lotus.experiments.representation_hooks import resolve_variant
     from lotus.experiments.sweep_spec import load_sweep
+    from lotus.ltl.splits import env_propositions, split_sampler, splits
+    from lotus.ltl.vocabulary import Vocabulary
 
     spec = load_sweep(path)
     runs = spec.runs("/x")
-    assert len(runs) == (len(spec.encoders) * len(spec.task_types) * len(spec.seeds)
-                         * len(spec.variants))
     assert len({r.run_id for r in runs}) == len(runs)
+    assert len({r.config["out"] for r in runs}) == len(runs)
+    # A misspelt eval split is skipped per task type, so one no task type has would vanish.
+    for split in spec.eval.splits:
+        assert any(split in dict(r.eval_splits) for r in runs), split
+    vocab = Vocabulary(env_propositions(spec.env))
+    built, samplers = set(), set()
+    for run in runs:
+        cfg = run.build_config()  # the stored dict, read back and validated as a run reads it
+        assert (cfg.env.name, cfg.seed, cfg.frames) == (spec.env, run.seed, spec.frames)
+        assert cfg.env.tasks == splits(spec.env, run.task_type, "iid")
+        samplers |= {(run.task_type, split) for split, _ in (("iid", None), *run.eval_splits)}
+        # Encoder options only meet the encoder when a run starts: build each kind once now.
+        encoder, _ = resolve_variant(cfg)
+        key = (encoder, repr(sorted(cfg.encoder.options.items())))
+        if key not in built:
+            encoders.make(encoder, vocab, **cfg.encoder.options)
+            built.add(key)
+    for task_type, split in sorted(samplers):  # each split draws tasks over the env's letters
+        task = split_sampler(spec.env, task_type, split).sample(np.random.default_rng(0))
+        check_task(task, vocab.propositions, spec.env)  # raises for a task the env cannot pose

@@ -356,35 +356,79 @@ def test_vec_env_accepts_any_batched_world():
     assert list(reward) == [1.0, 0.0, 0.0] and list(terminated) == [True, False, False]
 
 
+# What the pickles of session 2 lacked, per class (session 3 added these attributes).
+_ADDED_IN_SESSION_3 = {
+    "TaskChecker": ("_mask",),
+    "ProgressionTable": ("share_single_labels", "progressions"),
+    "MapSampler": ("coins",),
+}
+
+
+def pickle_as_before_session_3(env) -> bytes:
+    """``env`` pickled as an earlier version wrote it: the components without their new
+    attributes, and the task check with its old set of seen tasks."""
+    import copyreg
+    import io
+
+    from lotus.envs.maps import MapSampler
+    from lotus.envs.tasks import TaskChecker
+
+    def old_state(obj):
+        state = {k: v for k, v in obj.__dict__.items()
+                 if k not in _ADDED_IN_SESSION_3[type(obj).__name__]}
+        if isinstance(obj, TaskChecker):
+            state["_ok"] = set()
+        return copyreg.__newobj__, (type(obj),), state
+
+    out = io.BytesIO()
+    pickler = pickle.Pickler(out)
+    pickler.dispatch_table = copyreg.dispatch_table | {
+        cls: old_state for cls in (TaskChecker, ProgressionTable, MapSampler)}
+    pickler.dump(env)
+    return out.getvalue()
+
+
 def test_envs_pickled_by_earlier_versions_still_load_and_run():
     """Checkpoints pickle the batched env. Objects saved before session 3's speed work lack its
     new attributes: the task check kept a set of seen tasks, the map sampler had no coin path,
     the progression table no label-group settings. They must load, and the map sampler must go
     on with its old draw (a resumed run keeps its map stream)."""
     from lotus.envs.maps import MapSampler
-    from lotus.envs.tasks import TaskChecker
 
     env = make_letterworld_task_vec(4, "Until_1_3_1_2")  # new maps: the sampler is used
     env.reset(seed=0)
-    state = pickle.loads(pickle.dumps(env)).__dict__
-    checker, table = state["_check"], state["_table"]
-    old_checker = {k: v for k, v in checker.__dict__.items() if k != "_mask"} | {"_ok": set()}
-    revived = TaskChecker.__new__(TaskChecker)
-    revived.__setstate__(old_checker)
-    task = make_sampler("Until_1_3_1_2", PROPS).sample(np.random.default_rng(0))
-    assert revived(task) is task
-    old_table = {k: v for k, v in table.__dict__.items()
-                 if k not in ("share_single_labels", "progressions")}
-    revived_table = ProgressionTable.__new__(ProgressionTable)
-    revived_table.__setstate__(old_table)
-    assert revived_table.share_single_labels and revived_table.progressions == 0
-    sampler = env.world.layout.sampler
-    old_sampler = {k: v for k, v in sampler.__dict__.items() if k != "coins"}
-    revived_sampler = MapSampler.__new__(MapSampler)
-    revived_sampler.__setstate__(old_sampler)
-    assert revived_sampler.coins is False
-    keys = MapSampler(7, sampler.letters, sampler.empty, coins=False)
-    assert np.array_equal(revived_sampler.draw([np.random.default_rng(3)], [[]]),
-                          keys.draw([np.random.default_rng(3)], [[]]))
-    revived_env = pickle.loads(pickle.dumps(env))
-    revived_env.step(np.zeros(4, dtype=np.int64))
+    rng = np.random.default_rng(0)
+    for a in rng.integers(0, 4, size=(10, 4)):
+        env.step(a)
+    old = pickle.loads(pickle_as_before_session_3(env))
+    assert old._table.share_single_labels and old._table.progressions == 0
+    assert old.world.layout.sampler.coins is False
+    assert not hasattr(old._check, "_ok")
+    # The same env as it is now, drawing its maps the old way (no coins), is what the revived
+    # one must do step for step.
+    now = pickle.loads(pickle.dumps(env))
+    sampler = now.world.layout.sampler
+    assert sampler.coins  # else the old draw would not be told apart
+    now.world.layout.sampler = MapSampler(sampler.size, sampler.letters, sampler.empty,
+                                          sampler.block, coins=False)
+    coins = pickle.loads(pickle.dumps(env))
+    for e in (old, now, coins):  # queued maps came from the coin path: force fresh draws
+        for queue in e.world._queues:
+            queue.clear()
+    ended = 0
+    diverged = False
+    for a in rng.integers(0, 4, size=(60, 4)):
+        o_obs, o_rew, o_term, o_trunc, o_info = old.step(a)
+        n_obs, n_rew, n_term, n_trunc, n_info = now.step(a)
+        c_obs = coins.step(a)[0]
+        np.testing.assert_array_equal(o_obs["obs"], n_obs["obs"])
+        np.testing.assert_array_equal(o_obs["task"], n_obs["task"])
+        np.testing.assert_array_equal(o_rew, n_rew)
+        np.testing.assert_array_equal(o_term, n_term)
+        np.testing.assert_array_equal(o_trunc, n_trunc)
+        np.testing.assert_array_equal(o_info["episode_task"], n_info["episode_task"])
+        ended += int(np.count_nonzero(o_term | o_trunc))
+        diverged |= not np.array_equal(o_obs["obs"], c_obs["obs"])
+    # New episodes ran the revived task check, table and sampler; with the coin path the maps
+    # would have differed.
+    assert ended >= 4 and diverged

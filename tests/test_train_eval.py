@@ -11,7 +11,8 @@ import pytest
 import lotus.api
 from lotus.experiments.commands import eval_main, train_main
 from lotus.experiments.config import ConfigError
-from lotus.ltl import parse
+from lotus.ltl import formula_by_id
+from run_helpers import assert_same_weights
 
 TINY = ["env.num_envs=4", "ppo.num_steps=16", "ppo.batch_size=32", "ppo.epochs=1",
         "log.tensorboard=false", "--no-progress", "--threads", "1"]
@@ -45,21 +46,32 @@ def test_train_writes_the_run_folder(run_dir, capsys):
 def test_eval_writes_json(run_dir, tmp_path, capsys):
     out = tmp_path / "eval.json"
     assert eval_main([str(run_dir), "--tasks", "Eventually_3_3_1_1", "--episodes", "12",
-                      "--json", str(out)]) == 0
+                      "--keep-episodes", "--json", str(out)]) == 0
     result = json.loads(out.read_text())
-    assert json.loads(capsys.readouterr().out)["success_rate"] == result["success_rate"]
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["success_rate"] == result["success_rate"]
     assert result["episodes"] == 12 and result["tasks"] == "Eventually_3_3_1_1"
     for key in ("return", "discounted_return", "steps_to_success", "episode_length"):
         assert set(result[key]) == {"mean", "std"}
-    assert 0.0 <= result["success_rate"] <= 1.0
+    records = result["records"]
+    assert len(records) == 12
+    # LetterWorld pays 1 exactly on success, and never otherwise (0 or -1).
+    assert [r["success"] for r in records] == [r["return"] == 1.0 for r in records]
+    assert result["success_rate"] == pytest.approx(np.mean([r["success"] for r in records]))
+    assert result["return"]["mean"] == pytest.approx(np.mean([r["return"] for r in records]))
 
 
 def test_eval_is_deterministic_for_a_seed(run_dir, tmp_path):
-    a, b = tmp_path / "a.json", tmp_path / "b.json"
-    eval_main([str(run_dir), "--episodes", "8", "--json", str(a), "--seed", "3"])
-    eval_main([str(run_dir), "--episodes", "8", "--json", str(b), "--seed", "3"])
-    first, second = json.loads(a.read_text()), json.loads(b.read_text())
+    def run(seed: int) -> dict:
+        out = tmp_path / f"{seed}-{len(list(tmp_path.iterdir()))}.json"
+        eval_main([str(run_dir), "--episodes", "8", "--keep-episodes", "--json", str(out),
+                   "--seed", str(seed)])
+        return json.loads(out.read_text())
+
+    first, second, other = run(3), run(3), run(4)
     assert first == second
+    # The seed is used: another one poses other tasks.
+    assert [r["task"] for r in other["records"]] != [r["task"] for r in first["records"]]
 
 
 def test_eval_records_a_gif(run_dir, tmp_path):
@@ -72,16 +84,30 @@ def test_eval_records_a_gif(run_dir, tmp_path):
     assert len(frames) >= 2 and frames[0].ndim == 3
 
 
-def test_load_and_act(run_dir):
-    agent = lotus.api.load(run_dir)
-    obs = np.zeros((7, 7, 13), dtype=np.float32)
-    action = agent.act(obs, "F (a & F b)")
-    assert isinstance(action, int) and 0 <= action < 4
-    batch = agent.act(np.zeros((3, 7, 7, 13), np.float32), ["F a", parse("F b"), "!a U c"])
-    assert batch.shape == (3,)
-    env_obs = {"obs": np.zeros((2, 7, 7, 13), np.float32),
-               "task": np.array([parse("F a").id, parse("F c").id])}
-    assert agent.act(env_obs).shape == (2,)
+def test_load_and_act(tmp_path):
+    from lotus.experiments.train import make_env
+
+    run = lotus.api.train({"env": {"name": "letterworld", "tasks": "Eventually_1_2_1_2",
+                                   "num_envs": 4, "options": {"timeout": 8}},
+                           "encoder": {"name": "rgcn"}, "frames": 128, "seed": 1,
+                           "out": str(tmp_path / "r"), "threads": 1,
+                           "log": {"progress": False, "tensorboard": False}},
+                          overrides=TINY[:4])
+    loaded = lotus.api.load(run.run_dir)
+    assert_same_weights(loaded.agent.state_dict(), run.agent.state_dict())
+    # Real observations and tasks of the env the run trained on, across episode ends (timeout 8).
+    env = make_env(run.config)
+    obs, _ = env.reset(seed=5)
+    rng = np.random.default_rng(5)
+    for _ in range(12):
+        expected = run.agent.act(obs["obs"], obs["task"], deterministic=True)
+        np.testing.assert_array_equal(loaded.act(obs, deterministic=True), expected)
+        texts = [formula_by_id(int(t)).text for t in obs["task"]]
+        np.testing.assert_array_equal(loaded.act(obs["obs"], texts, deterministic=True),
+                                      expected)
+        single = loaded.act(obs["obs"][0], texts[0], deterministic=True)
+        assert isinstance(single, int) and single == expected[0]
+        obs, *_ = env.step(rng.integers(0, 4, size=4))
 
 
 def test_python_train_api(tmp_path):

@@ -72,7 +72,7 @@ class TokenInputs:
     """Right-padded prefix token sequences (padding id 0)."""
 
     tokens: Tensor  # int64[D, Lmax]
-    lengths: Tensor  # int64[D], kept on the CPU (GRU packing and the Transformer's buckets read it there)
+    lengths: Tensor  # int64[D], on the CPU: GRU packing and Transformer buckets read it there
 
     @property
     def num_graphs(self) -> int:

@@ -66,8 +66,10 @@ def summary(sweep: Sweep) -> dict[str, Any]:
                      for s in r.record.get("eval", {}).values())
     return {
         "runs": len(runs), "not_finished": len(sweep.incomplete),
-        "frames": sorted({int(r.record.get("frames", 0)) for r in runs}),
-        "target_frames": sorted({int(float(s.get("frames", 0) or 0)) for s in sweep.specs}),
+        "frames": sorted({r.frames for r in runs}),
+        "target_frames": sorted({int(float(s["frames"])) for s in sweep.specs if s.get("frames")}),
+        # Without a sweep file a folder's runs count as finished at whatever frames they reached.
+        "no_sweep_file": [f.name for f, s in zip(sweep.folders, sweep.specs, strict=True) if not s],
         "seeds": sorted({r.seed for r in runs}),
         "methods": order_methods(r.method for r in runs),
         "envs": sweep.envs(),
@@ -246,12 +248,16 @@ def _embeddings(sweep: Sweep, out: Path, args: argparse.Namespace) -> str:
 def _summary_md(info: dict[str, Any]) -> str:
     hours = info["train_seconds"] / 3600
     frames = ", ".join(f"{f:,}" for f in info["frames"]) or "–"
+    if len(info["frames"]) > 1:
+        frames += " (mixed budgets: the tables give each row's frames)"
+    targets = ", ".join(f"{f:,}" for f in info["target_frames"]) or "–"
+    if info["no_sweep_file"]:
+        targets += f"; none in {', '.join(info['no_sweep_file'])}"
     return "\n".join([
         f"- environments: {', '.join(info['envs']) or '–'}",
         f"- methods: {', '.join(label(m) for m in info['methods']) or '–'}",
         f"- seeds: {', '.join(map(str, info['seeds'])) or '–'}",
-        f"- frames per run: {frames} (sweep file: "
-        f"{', '.join(f'{f:,}' for f in info['target_frames']) or '–'})",
+        f"- frames per run: {frames}; sweep file: {targets}",
         f"- finished runs: {info['runs']}; not finished: {info['not_finished']}",
         f"- compute: {info['train_seconds']:,.0f} s of training ({hours:.2f} h, the sum of the "
         f"runs' train_seconds) + {info['eval_seconds']:,.0f} s of evaluation; largest peak RSS "

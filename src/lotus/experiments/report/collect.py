@@ -85,6 +85,10 @@ class RunData:
         return str(self.record["task_type"])
 
     @property
+    def frames(self) -> int:
+        return int(self.record.get("frames", 0))
+
+    @property
     def seed(self) -> int:
         return int(self.record["seed"])
 

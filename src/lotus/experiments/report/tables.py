@@ -29,7 +29,7 @@ from lotus.experiments.report.collect import (
 )
 
 GENERALISATION_COLUMNS = ("env", "task_type", "method", "split", "mean", "std", "n_episodes",
-                          "n_seeds", "seed_mean_std", "success_rate", "seeds", "error")
+                          "n_seeds", "seed_mean_std", "success_rate", "seeds", "frames", "error")
 
 
 def cell(mean: float | None, std: float | None) -> str:
@@ -74,7 +74,8 @@ def generalisation_rows(sweep: Sweep) -> list[dict[str, Any]]:
                         successes.extend(got[1])
                 errors = sorted({r.eval_errors()[split] for r in mine if split in r.eval_errors()})
                 row = {"env": env, "task_type": task_type, "method": method, "split": split,
-                       "error": "; ".join(errors)}
+                       "error": "; ".join(errors), "frames": " ".join(
+                           str(f) for f in sorted({r.frames for r in mine}))}
                 if returns:
                     row.update(**_stats(returns), success_rate=float(np.mean(successes)),
                                seeds=" ".join(str(s) for s in sorted(returns)))
@@ -118,6 +119,8 @@ def generalisation_markdown(rows: list[dict[str, Any]], splits: tuple[str, ...] 
     ``splits``: which splits to show (default all but ``long``, which has its own table)."""
     out = []
     groups = list(dict.fromkeys((r["env"], r["task_type"]) for r in rows))
+    # Runs of different budgets in one table would read as one comparison: show each row's.
+    mixed = len({r.get("frames") for r in rows}) > 1
     for env, task_type in groups:
         mine = [r for r in rows if r["env"] == env and r["task_type"] == task_type]
         present = sorted({r["split"] for r in mine}, key=split_key)
@@ -141,8 +144,13 @@ def generalisation_markdown(rows: list[dict[str, Any]], splits: tuple[str, ...] 
                 cells.append(text)
             seeds = {by[method, s]["n_seeds"] for s in cols if (method, s) in by}
             cells.append("/".join(str(n) for n in sorted(seeds)))
+            if mixed:
+                frames = {f for s in cols if (method, s) in by
+                          for f in by[method, s]["frames"].split()}
+                cells.append(" / ".join(f"{int(f):,}" for f in sorted(frames, key=int)))
             body.append([label(method), *cells])
-        header = ["Method", *(SPLIT_LABELS.get(s, s) for s in cols), "seeds"]
+        header = ["Method", *(SPLIT_LABELS.get(s, s) for s in cols), "seeds",
+                  *(["frames"] if mixed else [])]
         text = f"### {group_title(env, task_type)}\n\n{markdown_table(header, body)}"
         if notes:
             text += "\n\n† Not evaluated (all or some seeds):\n\n" + "\n".join(notes)
