@@ -268,7 +268,10 @@ def test_runs_of_different_budgets_are_marked_with_their_frames(sweep, tmp_path)
     assert main(["report", str(copy), "--no-embeddings", "--out", str(tmp_path / "r")]) == 0
     summary = (tmp_path / "r" / "report.md").read_text()
     assert "- frames per run: 512, 1,024 (mixed budgets" in summary
-    assert "sweep file: –; none in sweep" in summary
+    assert f"sweep file: –; none in {copy}" in summary
+    # Every method mixing the same two budgets is mixed too.
+    both = [{**r, "frames": "512 1024"} for r in rows]
+    assert "| seeds | frames |" in tables.generalisation_markdown(both)
     # One budget: no frames column.
     assert "frames |" not in tables.generalisation_markdown(
         tables.generalisation_rows(load_sweeps([sweep])))

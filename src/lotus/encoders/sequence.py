@@ -38,7 +38,7 @@ class RecurrentEncoder(TaskEncoder):
         self.directions = directions
 
     def forward(self, inputs: TokenInputs) -> Tensor:
-        if self.cell == "lstm":
+        if self.cell == "lstm" and inputs.tokens.device.type == "cpu":
             return self._dense_lstm(inputs)
         # Packing makes the backward direction start at each sequence's last real token.
         packed = pack_padded_sequence(self.embed(inputs.tokens), inputs.lengths.cpu(),
@@ -54,7 +54,8 @@ class RecurrentEncoder(TaskEncoder):
 
         Why: on the CPU a dense LSTM takes oneDNN's fused kernels, while a packed batch runs one
         autograd step per time step, ~3x slower in forward + backward on PPO minibatches. The
-        GRU has no such kernel in PyTorch, and padding only adds work to it, so it stays packed.
+        GRU has no such kernel in PyTorch, and padding only adds work to it, so it stays packed,
+        as does a CUDA LSTM (cuDNN runs packed batches natively).
         """
         x = self.embed(inputs.tokens).transpose(0, 1)  # [L, D, E]
         steps, batch = x.shape[:2]

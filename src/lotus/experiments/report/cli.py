@@ -69,7 +69,7 @@ def summary(sweep: Sweep) -> dict[str, Any]:
         "frames": sorted({r.frames for r in runs}),
         "target_frames": sorted({int(float(s["frames"])) for s in sweep.specs if s.get("frames")}),
         # Without a sweep file a folder's runs count as finished at whatever frames they reached.
-        "no_sweep_file": [f.name for f, s in zip(sweep.folders, sweep.specs, strict=True) if not s],
+        "no_sweep_file": [str(f) for f, s in zip(sweep.folders, sweep.specs, strict=True) if not s],
         "seeds": sorted({r.seed for r in runs}),
         "methods": order_methods(r.method for r in runs),
         "envs": sweep.envs(),
@@ -249,7 +249,7 @@ def _summary_md(info: dict[str, Any]) -> str:
     hours = info["train_seconds"] / 3600
     frames = ", ".join(f"{f:,}" for f in info["frames"]) or "–"
     if len(info["frames"]) > 1:
-        frames += " (mixed budgets: the tables give each row's frames)"
+        frames += " (mixed budgets: the generalisation tables give each row's frames)"
     targets = ", ".join(f"{f:,}" for f in info["target_frames"]) or "–"
     if info["no_sweep_file"]:
         targets += f"; none in {', '.join(info['no_sweep_file'])}"

@@ -120,7 +120,7 @@ def generalisation_markdown(rows: list[dict[str, Any]], splits: tuple[str, ...] 
     out = []
     groups = list(dict.fromkeys((r["env"], r["task_type"]) for r in rows))
     # Runs of different budgets in one table would read as one comparison: show each row's.
-    mixed = len({r.get("frames") for r in rows}) > 1
+    mixed = len({f for r in rows for f in str(r.get("frames") or "").split()}) > 1
     for env, task_type in groups:
         mine = [r for r in rows if r["env"] == env and r["task_type"] == task_type]
         present = sorted({r["split"] for r in mine}, key=split_key)
