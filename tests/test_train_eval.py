@@ -62,13 +62,13 @@ def test_eval_writes_json(run_dir, tmp_path, capsys):
 
 
 def test_eval_is_deterministic_for_a_seed(run_dir, tmp_path):
-    def run(seed: int) -> dict:
-        out = tmp_path / f"{seed}-{len(list(tmp_path.iterdir()))}.json"
+    def run(seed: int, name: str) -> dict:
+        out = tmp_path / f"{name}.json"
         eval_main([str(run_dir), "--episodes", "8", "--keep-episodes", "--json", str(out),
                    "--seed", str(seed)])
         return json.loads(out.read_text())
 
-    first, second, other = run(3), run(3), run(4)
+    first, second, other = run(3, "first"), run(3, "second"), run(4, "other")
     assert first == second
     # The seed is used: another one poses other tasks.
     assert [r["task"] for r in other["records"]] != [r["task"] for r in first["records"]]

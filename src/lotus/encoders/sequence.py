@@ -65,15 +65,17 @@ class RecurrentEncoder(TaskEncoder):
         source = torch.where(time < lengths, lengths - 1 - time, time)  # reversal, [L, D]
         reverse = (source * batch + column).reshape(-1)
         last = (lengths - 1) * batch + column
-        suffixes = ("", "_reverse")[: self.directions]
+
+        def flip(t: Tensor) -> Tensor:  # its own inverse: it also lines outputs up again
+            return _rows(t, reverse).view(steps, batch, -1)
+
         for layer in range(self.rnn.num_layers):
-            outputs = []
-            for suffix in suffixes:
-                inp = x if not suffix else _rows(x, reverse).view(steps, batch, -1)
-                outputs.append(self._lstm_layer(inp, f"l{layer}{suffix}"))
-            # Undo the reversal, so both directions' outputs line up by position.
-            x = torch.cat([outputs[0]] + [_rows(y, reverse).view(steps, batch, -1)
-                                          for y in outputs[1:]], 2)
+            outputs = [self._lstm_layer(x, f"l{layer}")]
+            if self.directions == 2:
+                outputs.append(self._lstm_layer(flip(x), f"l{layer}_reverse"))
+                x = torch.cat([outputs[0], flip(outputs[1])], 2)
+            else:
+                x = outputs[0]
         # Each direction's final state is its output after its last real step.
         return torch.cat([_rows(y, last) for y in outputs], 1)
 

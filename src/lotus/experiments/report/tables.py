@@ -62,6 +62,7 @@ def generalisation_rows(sweep: Sweep) -> list[dict[str, Any]]:
         runs = sweep.select(env, task_type)
         for method in order_methods(r.method for r in runs):
             mine = [r for r in runs if r.method == method]
+            frames = " ".join(str(f) for f in sorted({r.frames for r in mine}))
             splits = sorted({s for r in mine for s in [*r.splits(), *r.eval_errors()]},
                             key=split_key)
             for split in splits:
@@ -74,8 +75,7 @@ def generalisation_rows(sweep: Sweep) -> list[dict[str, Any]]:
                         successes.extend(got[1])
                 errors = sorted({r.eval_errors()[split] for r in mine if split in r.eval_errors()})
                 row = {"env": env, "task_type": task_type, "method": method, "split": split,
-                       "error": "; ".join(errors), "frames": " ".join(
-                           str(f) for f in sorted({r.frames for r in mine}))}
+                       "error": "; ".join(errors), "frames": frames}
                 if returns:
                     row.update(**_stats(returns), success_rate=float(np.mean(successes)),
                                seeds=" ".join(str(s) for s in sorted(returns)))
