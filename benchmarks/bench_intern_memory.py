@@ -1,21 +1,29 @@
-"""How fast interned formulas and automata grow: sample tasks, build each one's progression
-automaton as DeepLTL does (`dfa_state`), and print formulas interned and peak RSS.
+"""How memory grows with the tasks a run draws: live formulas and peak RSS as tasks are sampled
+and either progressed along random LetterWorld words (as a run's envs do) or built into their
+whole progression automaton (as DeepLTL does, `dfa_state`).
 
-    .venv/bin/python benchmarks/bench_intern_memory.py --tasks 2000
+    .venv/bin/python benchmarks/bench_intern_memory.py --tasks 2000 --build automaton
+    .venv/bin/python benchmarks/bench_intern_memory.py --tasks 200000 --build progression
+
+A run of 1M LetterWorld frames on partially-ordered tasks draws ~20,000 tasks. With code that
+predates `interned_count()` meaning "alive" (session 6), the count is every formula ever built.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import resource
 
 import numpy as np
 
+from lotus.ltl import progress
 from lotus.ltl.automaton import dfa_state
 from lotus.ltl.formula import interned_count
 from lotus.ltl.samplers import make_sampler
 
 LETTERS = list("abcdefghijkl")
+EPISODE_STEPS = 75  # LetterWorld's timeout
 
 
 def peak_rss_mb() -> float:
@@ -26,17 +34,29 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sampler", default="Eventually_1_5_1_4")
     p.add_argument("--tasks", type=int, default=2000)
+    p.add_argument("--build", choices=["automaton", "progression"], default="automaton")
     args = p.parse_args()
     sampler, rng = make_sampler(args.sampler, LETTERS), np.random.default_rng(0)
-    labels = [[letter] for letter in LETTERS] + [[]]  # LetterWorld: one letter or none per step
-    rss0, n0 = peak_rss_mb(), interned_count()
-    checkpoints = {args.tasks // 4, args.tasks // 2, args.tasks}
+    label_lists = [[letter] for letter in LETTERS] + [[]]  # one letter or none per step
+    labels = [frozenset()] + [frozenset((p,)) for p in LETTERS]
+    # Half of the steps on no letter, as on a LetterWorld map with 24 of 49 cells lettered.
+    weights = [0.5] + [0.5 / len(LETTERS)] * len(LETTERS)
+    rss0 = peak_rss_mb()
+    checkpoints = {args.tasks * k // 8 for k in range(1, 9)}
     for i in range(1, args.tasks + 1):
-        dfa_state(sampler.sample(rng), labels)
+        task = sampler.sample(rng)
+        if args.build == "automaton":
+            dfa_state(task, label_lists)
+        else:
+            for k in rng.choice(len(labels), size=EPISODE_STEPS, p=weights).tolist():
+                task = progress(task, labels[k])
+                if task.is_constant:
+                    break
         if i in checkpoints:
-            grown, mb = interned_count() - n0, peak_rss_mb() - rss0
-            print(f"{i} tasks: {grown} formulas interned ({grown / i:.1f} per task), "
-                  f"peak RSS +{mb:.0f} MB ({mb * 1024 / i:.0f} kB per task)")
+            gc.collect()
+            mb = peak_rss_mb() - rss0
+            print(f"{i:>8} tasks: {interned_count():>9,} formulas, "
+                  f"peak RSS +{mb:,.0f} MB ({mb * 1024 / i:.1f} kB per task)", flush=True)
 
 
 if __name__ == "__main__":

@@ -13,3 +13,13 @@ def one_thread():
     torch.set_num_threads(1)
     yield
     torch.set_num_threads(threads)
+
+
+@pytest.fixture
+def unreferenced_formulas_freed():
+    # Interning keeps the newest formulas alive for speed; tests of freeing turn that off.
+    from lotus.ltl.formula import DEFAULT_RECENT_KEPT, keep_recent
+
+    keep_recent(0)
+    yield
+    keep_recent(DEFAULT_RECENT_KEPT)

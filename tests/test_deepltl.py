@@ -138,6 +138,16 @@ def test_encode_ids_encodes_each_distinct_path_once_and_gathers() -> None:
     assert not missing
 
 
+def test_path_codes_of_the_largest_ids_fit_an_int64() -> None:
+    # A path code is -(id * max_paths + j) - 1: with 52-bit ids, max_paths is capped at 2048.
+    enc = _encoder(max_paths=2048)
+    f = parse("F a")
+    assert enc.choice_id(f, 2047) == -(f.id * 2048 + 2047) - 1 >= np.iinfo(np.int64).min
+    assert np.iinfo(np.int64).max == (2**52 - 1) * 2048 + 2047
+    with pytest.raises(ValueError, match="max_paths: at most 2048, got 4096"):
+        _encoder(max_paths=4096)
+
+
 def test_the_current_step_is_read_last() -> None:
     """Paths that differ only in their LAST step differ less than paths that differ only in their
     first: the GRU reads the path backwards, so the current step shapes the final state most."""

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import copy
+import gc
+import os
 import pickle
 import subprocess
 import sys
+import weakref
 from typing import Any
 
 import numpy as np
@@ -28,9 +31,12 @@ from lotus.ltl import (
     formula_by_id,
     from_tuple,
     interned_count,
+    keep_recent,
     parse,
+    progress,
     prop,
 )
+from lotus.ltl.formula import DEFAULT_RECENT_KEPT
 from ltl_semantics import raw_trees
 
 a, b, c = prop("a"), prop("b"), prop("c")
@@ -171,12 +177,52 @@ def test_ids_and_text() -> None:
 
 
 def test_building_an_existing_formula_interns_nothing_new() -> None:
-    parse("F (a & X b)")
+    held = parse("F (a & X b)")
     before = interned_count()
-    assert parse("F (X b & a)") is parse("F (a & X b)")
+    assert parse("F (X b & a)") is held
     assert interned_count() == before
-    parse("F (a & X zz_fresh_prop)")
-    assert interned_count() > before
+    fresh = parse("F (a & X zz_fresh_prop)")
+    assert interned_count() == before + 4  # zz_fresh_prop, X zz_fresh_prop, the &, the F
+    assert fresh.text == "F (a & X zz_fresh_prop)"
+
+
+@pytest.mark.usefixtures("unreferenced_formulas_freed")
+def test_a_formula_nothing_references_is_freed_and_built_again_with_its_id() -> None:
+    # The intern table holds formulas weakly, so endless random tasks do not grow it.
+    f = parse("F (zz_gone & F (b & X a))")
+    alive = weakref.ref(f)
+    old_id, before = f.id, interned_count()
+    progressed = progress(f, {"zz_gone"})  # caches on f hold what progression built
+    assert progressed is parse("F (b & X a)")
+    del f, progressed
+    gc.collect()
+    assert alive() is None
+    assert interned_count() < before  # zz_gone, F (...), its & and the F zz_gone went with it
+    with pytest.raises(IndexError, match=f"no live formula has id {old_id}"):
+        formula_by_id(old_id)
+    again = parse("F (zz_gone & F (b & X a))")
+    assert again.id == old_id and formula_by_id(old_id) is again  # ids follow the structure
+    assert again.text == "F (zz_gone & F (b & X a))" and again.mask == parse("zz_gone & b & a").mask
+
+
+@pytest.mark.usefixtures("unreferenced_formulas_freed")
+def test_freeing_is_prompt_without_the_cycle_collector() -> None:
+    # A progress cache must not hold its own formula: most of a run's formulas are idle under
+    # most labels, and each would be a reference cycle left for a later full collection.
+    gc.disable()
+    try:
+        f = parse("F (zz_p & F zz_q) & F zz_r & !zz_s U zz_t")
+        for label in ({"zz_p"}, {"zz_q"}, {"zz_r"}, set(), {"b"}, {"zz_t"}):
+            g = progress(f, label)
+            progress(g, label)
+        assert progress(f, {"b"}) is f  # a progression that changes nothing: a self-reference
+        alive = weakref.ref(f)
+        before = interned_count()
+        del f, g
+        assert alive() is None
+        assert interned_count() < before
+    finally:
+        gc.enable()
 
 
 def test_sorting_is_by_text() -> None:
@@ -235,6 +281,36 @@ def test_pickles_intern_in_a_fresh_process() -> None:
                           capture_output=True, check=False)
     assert done.returncode == 0, done.stderr.decode()
     assert done.stdout.decode().strip() == str(len(fs))
+
+
+def test_the_newest_formulas_outlive_their_references_until_pushed_out() -> None:
+    keep_recent(2)
+    try:
+        alive = weakref.ref(parse("zz_k1 U zz_k2"))
+        gc.collect()
+        assert alive() is not None  # one of the two newest
+        parse("X zz_k3")  # two newer formulas: zz_k3 (propositions are kept anyway), X zz_k3
+        gc.collect()
+        assert alive() is None
+        with pytest.raises(ValueError, match="keep_recent: expected a count >= 0, got -1"):
+            keep_recent(-1)
+    finally:
+        keep_recent(DEFAULT_RECENT_KEPT)
+
+
+def test_ids_are_the_same_in_every_process() -> None:
+    # An observation carries an id: the same task must give the same observation in every run,
+    # whatever the process built before and whatever its string-hash seed.
+    texts = ["F (a & X b)", "!zz_w U (b | G c)", "a", "true", "F (c & F (d & F e))"]
+    script = ("from lotus.ltl import parse\n"
+              f"print(*[parse(t).id for t in {texts!r}])\n")
+    here = [parse(t).id for t in texts]
+    assert len(set(here)) == len(texts) and all(0 <= i < 2**52 for i in here)
+    for seed in ("0", "12345"):
+        done = subprocess.run([sys.executable, "-c", script], capture_output=True, check=False,
+                              env={**os.environ, "PYTHONHASHSEED": seed})
+        assert done.returncode == 0, done.stderr.decode()
+        assert [int(i) for i in done.stdout.split()] == here
 
 
 def test_formula_is_the_only_node_type() -> None:

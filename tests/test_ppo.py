@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
+import gc
+
 import gymnasium as gym
 import numpy as np
 import pytest
 import torch
 
 from lotus import encoders
+from lotus.envs.letterworld_vec import LetterWorldVec
+from lotus.envs.vec_task import VecTaskEnv
 from lotus.experiments.config import Config
 from lotus.experiments.evaluate import evaluate
 from lotus.experiments.train import agent_spec, build_agent, make_env, seed_everything, train
-from lotus.ltl import parse
+from lotus.ltl import formula_by_id, interned_count, parse
+from lotus.ltl.samplers import make_sampler
 from lotus.ltl.vocabulary import Vocabulary
 from lotus.rl import PPO, Agent, PPOConfig, TaskEmbeddingCache, compute_gae
 
@@ -340,3 +345,27 @@ def test_representation_hooks_store_and_replay_the_rollout_embedding():
         (a.log_prob(out.dist, mb.actions) - mb.log_probs).abs().max().item()) or {})
     ppo.update()
     assert ratios[0] < 1e-5
+
+
+@pytest.mark.usefixtures("unreferenced_formulas_freed")
+def test_a_long_run_over_fresh_tasks_keeps_only_the_formulas_it_still_needs():
+    # Interned formulas are freed once nothing holds them; the rollout buffer must hold the
+    # ones its ids name, or an update after the env's table compacted would find none.
+    # (Avoidance tasks: the partially-ordered sampler also keeps a bounded memo of sequences.)
+    cfg = tiny_config(env__name="letterworld", env__tasks="Until_1_3_1_2")
+    seed_everything(cfg.seed)
+    env = VecTaskEnv(LetterWorldVec(16), make_sampler("Until_1_3_1_2", list("abcdefghijkl")),
+                     max_cached_formulas=8)  # compacted at nearly every step
+    agent = build_agent(cfg, agent_spec(env), torch.device("cpu"))
+    ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed)
+    ppo.reset(seed=cfg.seed)
+    live, episodes = [], 0
+    for _ in range(20):
+        episodes += len(ppo.collect())
+        held = {formula_by_id(i) for i in np.unique(ppo.buffer.tasks).tolist()}
+        assert held <= ppo.buffer.formulas
+        ppo.update()
+        gc.collect()  # progressions that contain their formula (a U b) are reference cycles
+        live.append(interned_count())
+    assert episodes > 120  # a few dozen formulas each: thousands built over the run
+    assert max(live[4:]) < 1.5 * live[3]  # no growth with the episodes

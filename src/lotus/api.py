@@ -80,11 +80,14 @@ class TrainedAgent:
         if formula is None:
             raise ValueError("act() needs a formula (or a task-env observation dict)")
 
+        held: list[Formula] = []  # a parsed formula must outlive the id that names it
+
         def formula_id(f: Any) -> int:
-            if isinstance(f, Formula):
-                return f.id
             if isinstance(f, str):
-                return parse(f).id
+                f = parse(f)
+            if isinstance(f, Formula):
+                held.append(f)
+                return f.id
             return int(f)  # already a formula id from a task env
 
         if isinstance(formula, Formula | str) or np.ndim(formula) == 0:

@@ -43,8 +43,10 @@ from torch.nn.utils.rnn import pack_padded_sequence
 from lotus.encoders.base import TaskEncoder, check_choice, check_positive
 from lotus.encoders.dfa import TaskAutomatonTooLargeError, vocabulary_labels
 from lotus.ltl.automaton import DEFAULT_MAX_PATHS, AutomatonTooLargeError, Label, dfa_state
-from lotus.ltl.formula import Formula, formula_by_id
+from lotus.ltl.formula import ID_BITS, Formula, formula_by_id
 from lotus.ltl.vocabulary import Vocabulary
+
+_MAX_PATHS_LIMIT: Final = 1 << (63 - ID_BITS)
 
 # One step (reach labels, avoid labels); a path is a tuple of steps, current step first.
 Step = tuple[frozenset[Label], frozenset[Label]]
@@ -106,6 +108,8 @@ class DeepLTL(TaskEncoder):
         check_positive(embedding_dim=embedding_dim, set_dim=set_dim, hidden_dim=hidden_dim,
                        num_layers=num_layers, max_paths=max_paths, max_states=max_states)
         check_choice("pool", pool, POOLS)
+        if max_paths > _MAX_PATHS_LIMIT:  # a path code is id × max_paths + j, in an int64
+            raise ValueError(f"max_paths: at most {_MAX_PATHS_LIMIT}, got {max_paths}")
         super().__init__(vocab, hidden_dim)
         self.labels = vocabulary_labels(vocab)
         self.max_paths, self.max_states, self.pool = max_paths, max_states, pool

@@ -25,7 +25,7 @@ TaskSpec = TaskSampler | Formula | str
 def task_id_space() -> spaces.Discrete:
     """The space of an observation's "task" entry: a ``Formula.id`` (``formula_by_id``).
 
-    Ids are per process and unbounded, so the space fixes only the dtype (int64); it is an
+    Ids are 52-bit structural hashes, so the space fixes only the dtype (int64); it is an
     index, not a category to one-hot encode.
     """
     return spaces.Discrete(np.iinfo(np.int64).max)

@@ -20,6 +20,7 @@ from lotus.ltl.formula import (
     Until,
     formula_by_id,
     interned_count,
+    keep_recent,
     prop,
 )
 from lotus.ltl.graph import batch_graphs, batch_tokens, to_graph, to_tokens
@@ -55,6 +56,7 @@ __all__ = [
     "from_tuple",
     "interned_count",
     "is_cosafe",
+    "keep_recent",
     "list_splits",
     "make_sampler",
     "non_cosafe_part",

@@ -7,6 +7,9 @@ families collapse: after ``a`` is seen, ``F b | F (a & F b)`` must become ``F b`
 
 from __future__ import annotations
 
+import weakref
+from typing import Final
+
 from lotus.ltl.formula import (
     ALWAYS,
     AND,
@@ -18,6 +21,8 @@ from lotus.ltl.formula import (
     Formula,
 )
 
+_MEMO_SIZE: Final = 1024  # entries per formula
+
 
 def entails(a: Formula, b: Formula) -> bool:
     """True when ``a`` is shown to imply ``b`` (``a ⊨ b``) by syntactic rules."""
@@ -28,11 +33,20 @@ def entails(a: Formula, b: Formula) -> bool:
     # proposition that b needs (``Formula.needs``: F (c & F d) needs c and d).
     if not a.mask & b.mask or b.needs & ~a.mask:
         return False
+    # The memo must not keep b alive: small formulas shared by many tasks (``F a``) are compared
+    # with thousands of others, and memos holding them tied every task into one web that was
+    # never freed. So it is keyed by b's id and checks b's weak reference; an id alone could name
+    # a newer formula that hashes like a dead one (lotus.ltl.formula).
     memo = a._entails
-    found = memo.get(b)
-    if found is None:
-        found = memo[b] = _entails(a, b)
-    return found
+    found = memo.get(b.id)
+    if found is not None and found[0]() is b:
+        return found[1]
+    result = _entails(a, b)
+    if len(memo) >= _MEMO_SIZE:  # long-lived formulas (propositions) would gather dead entries
+        memo.clear()
+    memo[b.id] = (weakref.ref(b), result)  # one shared weakref per formula (CPython reuses it)
+    return result
+
 
 
 # The rules below are written as loops, not all()/any() over generators: this runs on every new

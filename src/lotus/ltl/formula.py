@@ -4,6 +4,14 @@ Every formula is built through the constructors below, which intern it: two stru
 formulas are the same Python object, so ``==`` and ``hash`` are identity operations and every cache
 keyed by a formula (progression, graphs, encodings) is a plain dict lookup.
 
+The intern table holds formulas weakly: a formula nobody references is freed, so a run over
+endless random tasks keeps only the formulas its envs, buffers and caches still hold (before,
+every formula ever built stayed: +1.4 GB after 200,000 partially-ordered tasks, about 10M
+frames; `benchmarks/bench_intern_memory.py`). Whoever keeps ids (a rollout buffer) keeps their
+formulas too: :func:`formula_by_id` finds live formulas only. An id is a hash of the formula's
+structure, so a formula freed and built again has its old id, and the same task gives the same
+observation in every run (Gymnasium's reset contract).
+
 The constructors also apply the cheap, always-sound rewrites (constant folding, flattening and
 sorting of ``&``/``|``, idempotence, absorption, ``F F a = F a`` ...). Because they run on every
 construction, progression needs no separate simplification pass and its output is canonical.
@@ -11,6 +19,9 @@ construction, progression needs no separate simplification pass and its output i
 
 from __future__ import annotations
 
+import hashlib
+import weakref
+from collections import deque
 from collections.abc import Iterable
 from operator import attrgetter
 from typing import Final
@@ -52,7 +63,7 @@ class Formula:
     text: str
     id: int
     # Structural facts, computed once when the formula is interned (``lotus.ltl.facts``); the
-    # masks have one bit per proposition (bits are per process, like ids).
+    # masks have one bit per proposition (bits are per process).
     mask: int  # the propositions that occur
     needs: int  # what every syntactic proof of ``a ⊨ self`` must find in ``a``
     now: int  # a proposition of these must hold now, or the next step is FALSE (0: none)
@@ -90,28 +101,82 @@ class Formula:
         return self.op in (TRUE_OP, FALSE_OP)
 
 
-_table: dict[tuple, Formula] = {}
+class _Entry(weakref.ref):
+    """The intern table's weak reference to a formula, with what its removal needs."""
+
+    __slots__ = ("id", "key")
+
+
+def _forget(entry: _Entry) -> None:
+    # The key and id may already name the same formula built again: leave those entries.
+    if _table.get(entry.key) is entry:
+        del _table[entry.key]
+    if _by_id.get(entry.id) is entry:
+        del _by_id[entry.id]
+
+
+# Keys name children by id: a key holding its children would keep alive, through this global
+# table, every formula whose progression contains itself (``a U b`` -> ``b | a U b``).
+_table: dict[tuple, _Entry] = {}
+_by_id: dict[int, _Entry] = {}
+# 52 bits: an id is exact as a float64, and DeepLTL's path codes (id × max_paths) fit an int64.
+ID_BITS: Final = 52
+_ID_MASK: Final = (1 << ID_BITS) - 1
+_OP_CODE: Final = {op: code for code, op in enumerate(OPERATORS, start=1)}
 # Junction operands are sorted literals first, then junctions, then temporal operators, each
 # group by text: ``F ((a | b) & F c)``.
 _SORT_RANK: Final = {PROP: 0, NOT: 0, OR: 1, AND: 1}
-_by_id: list[Formula] = []
 _proposition_bits: dict[str, int] = {}
+_propositions: list[Formula] = []
+# The newest formulas stay alive a while even when unreferenced: samplers draw the same small
+# sub-formulas again and again, and rebuilding them made avoidance task draws 1.4x slower.
+DEFAULT_RECENT_KEPT: Final = 1 << 14
+_recent: deque[Formula] = deque(maxlen=DEFAULT_RECENT_KEPT)
+
+
+def _lookup(key: tuple) -> Formula | None:
+    entry = _table.get(key)
+    return None if entry is None else entry()
+
+
+def _key(op: str, args: tuple[Formula, ...]) -> tuple:
+    """A composite formula's table key; its hash is the formula's id (see ``_intern``)."""
+    code = _OP_CODE[op]
+    if len(args) == 1:
+        return code, args[0].id
+    if len(args) == 2:
+        return code, args[0].id, args[1].id
+    return (code, *[child.id for child in args])
 
 
 def _intern(op: str, args: tuple[Formula, ...], name: str | None) -> Formula:
-    key = (op, name) if op == PROP else (op, *args)
-    found = _table.get(key)
-    if found is not None:
-        return found
+    # _key and _lookup inlined: most calls find the formula, and two calls were a third of it.
+    if op == PROP:
+        key: tuple = (PROP, name)
+    elif len(args) == 1:
+        key = (_OP_CODE[op], args[0].id)
+    elif len(args) == 2:
+        key = (_OP_CODE[op], args[0].id, args[1].id)
+    else:
+        key = _key(op, args)
+    entry = _table.get(key)
+    if entry is not None:
+        found = entry()
+        if found is not None:
+            return found
+    uid = _structural_id(key)
     node = object.__new__(Formula)
     setter = object.__setattr__
     setter(node, "op", op)
     setter(node, "args", args)
     setter(node, "name", name)
     setter(node, "text", _render(op, args, name))
-    setter(node, "id", len(_by_id))
+    setter(node, "id", uid)
     if op == PROP:
         mask = 1 << _proposition_bits.setdefault(name, len(_proposition_bits))  # type: ignore[arg-type]
+        # Propositions are few (a world's vocabulary) and in every task: kept for good, so a
+        # sampler does not rebuild them for each task it draws.
+        _propositions.append(node)
     else:
         mask = 0
         for child in args:
@@ -126,20 +191,53 @@ def _intern(op: str, args: tuple[Formula, ...], name: str | None) -> Formula:
     setter(node, "_sort_key", (_SORT_RANK.get(op, 2), node.text))
     setter(node, "_progress", {})
     setter(node, "_entails", {})
-    _table[key] = node
-    _by_id.append(node)
+    _recent.append(node)
+    entry = _Entry(node, _forget)
+    entry.id, entry.key = uid, key
+    _table[key] = _by_id[uid] = entry
     return node
 
 
+def _structural_id(key: tuple) -> int:
+    if key[0] == PROP:  # str hashes change per process (PYTHONHASHSEED); a digest does not
+        digest = hashlib.blake2b(key[1].encode(), digest_size=8).digest()
+        uid = int.from_bytes(digest, "little") & _ID_MASK
+    else:  # a tuple of ints hashes alike in every process of one Python version
+        uid = hash(key) & _ID_MASK
+    while (taken := _by_id.get(uid)) is not None and taken() is not None:
+        uid = (uid + 1) & _ID_MASK  # another live formula's hash: ~10^-4 at a million formulas
+    return uid
+
+
 def formula_by_id(index: int) -> Formula:
-    """The formula whose ``id`` is ``index`` (ids are per process, never persist them)."""
-    if index < 0:  # a list would silently give a formula counted from the end
-        raise IndexError(f"formula ids are non-negative, got {index}")
-    return _by_id[index]
+    """The live formula whose ``id`` is ``index``.
+
+    Persist formulas, not ids: an id names one formula only while some live formula holds it.
+    """
+    entry = _by_id.get(int(index))
+    node = None if entry is None else entry()
+    if node is None:
+        raise IndexError(
+            f"no live formula has id {index}: a formula that nothing references any more is "
+            f"freed (keep the formulas whose ids you keep)"
+        )
+    return node
+
+
+def keep_recent(n: int) -> None:
+    """Keep the ``n`` newest formulas alive even when nothing else references them.
+
+    The default, ``DEFAULT_RECENT_KEPT``, costs a few tens of MB; 0 frees every formula as soon
+    as it is unreferenced.
+    """
+    global _recent
+    if not isinstance(n, int) or n < 0:
+        raise ValueError(f"keep_recent: expected a count >= 0, got {n!r}")
+    _recent = deque(_recent, maxlen=n)
 
 
 def interned_count() -> int:
-    """How many distinct formulas this process has built."""
+    """How many interned formulas are alive in this process."""
     return len(_by_id)
 
 
@@ -180,7 +278,7 @@ FALSE: Final = _intern(FALSE_OP, (), None)
 
 def prop(name: str) -> Formula:
     """The atomic proposition ``name`` (lower-case: ``[a-z][a-z0-9_]*``)."""
-    found = _table.get((PROP, name))  # samplers build thousands of tasks: skip the name check
+    found = _lookup((PROP, name))  # samplers build thousands of tasks: skip the name check
     if found is not None:
         return found
     if not _is_prop_name(name):
@@ -286,8 +384,8 @@ def junction(op: str, operands: Iterable[Formula],
         if f.op == NOT and f.args[0] in flat:  # p & !p = false, p | !p = true
             return zero
     # Seen before: its operands survived absorption then, so they do now.
-    found = _table.get((op, *items))
-    if found is not None:
+    entry = _table.get((_OP_CODE[op], *[f.id for f in items]))  # _key, inlined: a hot path
+    if entry is not None and (found := entry()) is not None:
         return found
     items = _absorb(op, items, survivors)
     if len(items) == 1:
@@ -351,5 +449,5 @@ __all__ = [
     "ALWAYS", "AND", "BUILDERS", "EVENTUALLY", "FALSE", "FALSE_OP", "NEXT", "NOT", "OPERATORS",
     "OR", "PROP", "TRUE", "TRUE_OP", "UNARY_OPERATORS", "UNTIL", "Always", "And", "Eventually",
     "Formula", "Implies", "Next", "Not", "Or", "Until", "formula_by_id", "interned_count",
-    "junction", "prop", "propositions_mask",
+    "junction", "keep_recent", "prop", "propositions_mask",
 ]

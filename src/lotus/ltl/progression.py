@@ -31,6 +31,7 @@ from lotus.ltl.formula import (
 )
 
 Label = frozenset[str]
+_UNCHANGED: Formula = object()  # type: ignore[assignment]  # in a progress cache: the formula itself
 
 
 def progress(formula: Formula, true_props: Iterable[str]) -> Formula:
@@ -51,8 +52,12 @@ def _cached(formula: Formula, label: Label) -> Formula:
     cache = formula._progress
     found = cache.get(label)
     if found is None:
-        found = cache[label] = _progress(formula, label)
-    return found
+        found = _progress(formula, label)
+        # A formula that its own cache held would be a reference cycle, freed only by the
+        # cyclic collector, long after the run stopped needing it; record "unchanged" instead.
+        cache[label] = _UNCHANGED if found is formula else found
+        return found
+    return formula if found is _UNCHANGED else found
 
 
 def progress_word(formula: Formula, word: Iterable[Iterable[str]]) -> Formula:

@@ -188,9 +188,11 @@ class EventuallySampler(TaskSampler):
 
 # Sequences are built from their last step outwards, so their suffixes repeat from task to task;
 # remembering them skips most constructor calls of a fresh task (issue 3). Bounded: a long run
-# over random tasks draws millions of distinct sequences, and most are never drawn again.
+# over random tasks draws millions of distinct sequences, and most are never drawn again. Small,
+# since the memo keeps its formulas alive (freed formulas are rebuilt, lotus.ltl.formula): at
+# 2^17 entries it held ~400 MB after 100k tasks and drew slower than at 2^12 (session 6).
 _SEQUENCE_MEMO: dict[tuple[Step, ...], Formula] = {}
-_SEQUENCE_MEMO_SIZE = 1 << 17
+_SEQUENCE_MEMO_SIZE = 1 << 12
 
 
 def _sequence_formula(steps: Sequence[Step]) -> Formula:

@@ -201,6 +201,7 @@ class PPO:
         for _ in range(cfg.num_steps):
             # The ids the heads are conditioned on (the observed ones but for encoders with
             # several readings of a task, e.g. DeepLTL's paths); stored, so updates re-encode them.
+            buf.hold(obs["task"])
             tasks = agent.select_tasks(obs["obs"], obs["task"], self.cache)
             embedding, extras = agent.rollout_embedding(self.cache(tasks))
             dist, value = agent.heads(agent.obs_tensor(obs["obs"]), embedding)
@@ -249,7 +250,9 @@ class PPO:
         final = info["final_obs"]
         idx = np.flatnonzero(truncated)
         obs = np.asarray(final["obs"])[idx]
-        tasks = self.agent.select_tasks(obs, np.asarray(final["task"])[idx], self.cache)
+        final_tasks = np.asarray(final["task"])[idx]
+        self.buffer.hold(final_tasks)  # the embedding cache names them by id for the rollout
+        tasks = self.agent.select_tasks(obs, final_tasks, self.cache)
         embedding = self.agent.eval_embedding(self.cache(tasks))
         _, v = self.agent.heads(self.agent.obs_tensor(obs), embedding)
         values = np.zeros(self.num_envs, dtype=np.float32)

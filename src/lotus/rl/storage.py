@@ -10,6 +10,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from lotus.ltl.formula import Formula, formula_by_id
+
 
 class RolloutBuffer:
     """Arrays are ``[T, N, ...]``; ``ends[t]`` is 1 where the episode ended at step ``t``
@@ -35,7 +37,15 @@ class RolloutBuffer:
         self.ends = np.zeros((t, n), dtype=np.float32)
         # Per-step tensors an add-on wants kept (e.g. a sampled task representation), by name.
         self.extras: dict[str, np.ndarray] = {}
+        # ``tasks`` names formulas by id, and an interned formula that nothing references is
+        # freed (lotus.ltl.formula): the buffer holds the formulas its ids come from until the
+        # next rollout, so the update after this one can still read them.
+        self.formulas: set[Formula] = set()
         self.step = 0
+
+    def hold(self, task_ids: np.ndarray) -> None:
+        """Keep the formulas with these ids alive until :meth:`reset`."""
+        self.formulas.update(map(formula_by_id, np.unique(task_ids).tolist()))
 
     def add(
         self,
@@ -68,3 +78,4 @@ class RolloutBuffer:
 
     def reset(self) -> None:
         self.step = 0
+        self.formulas.clear()
