@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import weakref
 
 import gymnasium as gym
 import numpy as np
@@ -174,7 +175,8 @@ def test_embedding_cache_equals_direct_encoding():
     enc = encoders.make("rgcn", vocab)
     agent = Agent((1,), gym.spaces.Discrete(5), enc)
     cache = TaskEmbeddingCache(agent)
-    ids = np.array([parse(t).id for t in ("F a", "!b U c", "F a", "F (a & F d)")])
+    formulas = [parse(t) for t in ("F a", "!b U c", "F a", "F (a & F d)")]  # alive: ids name them
+    ids = np.array([f.id for f in formulas])
     first = cache(ids[:2])
     both = cache(ids)
     assert len(cache) == 3
@@ -182,6 +184,24 @@ def test_embedding_cache_equals_direct_encoding():
         direct = enc.encode_ids(ids)
     torch.testing.assert_close(both, direct)
     torch.testing.assert_close(first, direct[:2])
+
+
+@pytest.mark.usefixtures("unreferenced_formulas_freed")
+def test_embedding_cache_holds_the_formulas_it_is_told_to_until_cleared():
+    # Evaluation keeps one cache for a whole run: its ids must keep naming the same formulas.
+    # No encoder: an encoder's own graph cache would hold the formula too.
+    agent = Agent((1,), gym.spaces.Discrete(5), encoders.make("none", Vocabulary(list("abcd"))))
+    cache = TaskEmbeddingCache(agent)
+    task = parse("F (a & F (zz_held & F d))")
+    alive, ids = weakref.ref(task), np.array([task.id])
+    cache.hold(ids)
+    cache(ids)
+    del task
+    gc.collect()
+    assert formula_by_id(ids[0]) is alive()
+    cache.clear()
+    gc.collect()
+    assert alive() is None
 
 
 # --------------------------------------------------------------------------- continuous actions

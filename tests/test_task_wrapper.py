@@ -303,6 +303,25 @@ def test_batched_env_is_unchanged_by_compacting_its_table():
     assert len(small._table) < 40 < len(large._table)
 
 
+@pytest.mark.usefixtures("unreferenced_formulas_freed")
+def test_the_ids_in_info_name_live_formulas_until_the_next_step():
+    # A compacted table frees the formulas it dropped; what info names must outlive that step.
+    env = VecTaskEnv(LetterWorldVec(8), make_sampler("Eventually_1_5_1_4", PROPS),
+                     max_cached_formulas=8)
+    env.reset(seed=3)
+    rng = np.random.default_rng(3)
+    ended = 0
+    for _ in range(400):
+        _, _, terminated, truncated, info = env.step(rng.integers(0, 4, size=8))
+        for i in np.flatnonzero(terminated | truncated).tolist():
+            start = formula_by_id(info["episode_task"][i])
+            final = formula_by_id(info["final_obs"]["task"][i])
+            assert final.is_constant or final.text != ""  # both resolve to live formulas
+            assert start.cosafe
+            ended += 1
+    assert ended > 30
+
+
 def test_wrapper_says_what_a_bare_env_lacks():
     with pytest.raises(TypeError, match="propositions"):
         TaskWrapper(gym.make("FrozenLake-v1"), "F goal", labelling=lambda env: set())

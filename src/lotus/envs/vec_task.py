@@ -15,7 +15,9 @@ Contract (PPO and the evaluators are written against it):
 - ``info`` arrays, all ``[N]``, valid where ``terminated | truncated``: ``episode_return``
   (float32), ``episode_length`` (int64), ``success``, ``violation``, ``timeout`` (bool),
   ``episode_task`` (int64, the id of the task the episode started with), and ``final_obs``
-  (a dict like ``obs``). ``info["label"]`` (int64[N], always valid) is the label id of this step,
+  (a dict like ``obs``). The env holds the formulas these ids name until its next ``step``
+  (an unreferenced formula is freed: keep the formula, ``formula_by_id``, to keep it longer).
+  ``info["label"]`` (int64[N], always valid) is the label id of this step,
   ``env.label_sets[id]`` its propositions.
 - Attributes ``num_envs``, ``single_observation_space``, ``single_action_space``,
   ``observation_space``, ``action_space``, ``propositions``, ``label_sets``, ``sampler``.
@@ -100,6 +102,7 @@ class VecTaskEnv(VectorEnv):
         self._length = np.zeros(n, dtype=np.int64)
         self._episode_task = np.zeros(n, dtype=np.int64)  # ids, for info; formulas below
         self._episode_formulas: list[Formula | None] = [None] * n
+        self._ended: list[Formula | None] = []  # start tasks of the episodes the last step ended
         self._all = np.arange(n, dtype=np.int64)
 
     def reset(self, *, seed: int | Sequence[int] | None = None,
@@ -158,8 +161,11 @@ class VecTaskEnv(VectorEnv):
             "label": labels,
             "final_obs": {"obs": final_obs, "task": final_task},
         }
+        # The ended episodes' start tasks, named by info["episode_task"], live until the next step.
+        self._ended = []
         if done.any():
             index = np.flatnonzero(done)
+            self._ended = [self._episode_formulas[i] for i in index.tolist()]
             final_obs[index] = self.world.observe(index)
             self.world.reset_envs(index)
             self._start_episodes(index)
@@ -186,6 +192,7 @@ class VecTaskEnv(VectorEnv):
     def __setstate__(self, state: dict) -> None:
         # An env restored in another process (a checkpoint) gets its ids from this process's
         # interning; the progression table refreshes its own.
+        state.setdefault("_ended", [])  # checkpoints from before it existed
         self.__dict__.update(state)
         self._episode_task[:] = [-1 if f is None else f.id for f in self._episode_formulas]
 

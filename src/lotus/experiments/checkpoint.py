@@ -97,7 +97,8 @@ def set_rng_state(state: dict[str, Any],
 
 
 def obs_to_portable(obs: dict[str, np.ndarray]) -> dict[str, Any]:
-    """Formula ids are per process; store the formulas themselves."""
+    """Store the formulas, not their ids: an id may differ in another process (a hash collision
+    moves it, and hashes may change with the Python version)."""
     out = {k: v for k, v in obs.items() if k != "task"}
     out["task"] = [formula_by_id(int(i)) for i in obs["task"]]
     return out

@@ -43,6 +43,7 @@ def run_episodes(agent: Agent, env, episodes: int, gamma: float, deterministic: 
     obs, _ = env.reset(seed=seed)
     start_task = [formula_by_id(int(i)).text for i in obs["task"]]
     while (done_count < quota).any():
+        cache.hold(obs["task"])
         action = agent.act(obs["obs"], obs["task"], deterministic=deterministic, cache=cache)
         if agent.continuous:
             action = np.clip(action, agent.action_space.low, agent.action_space.high)

@@ -46,6 +46,7 @@ def record(agent: Agent, cfg: Config, path: str | Path, tasks: str | None = None
         frames.append(frame)
         done = False
         while not done:
+            cache.hold(np.asarray([obs["task"]]))
             action = agent.act(obs["obs"][None], np.asarray([obs["task"]]),
                                deterministic=deterministic, cache=cache)[0]
             if agent.continuous:

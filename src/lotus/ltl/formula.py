@@ -9,8 +9,9 @@ endless random tasks keeps only the formulas its envs, buffers and caches still 
 every formula ever built stayed: +1.4 GB after 200,000 partially-ordered tasks, about 10M
 frames; `benchmarks/bench_intern_memory.py`). Whoever keeps ids (a rollout buffer) keeps their
 formulas too: :func:`formula_by_id` finds live formulas only. An id is a hash of the formula's
-structure, so a formula freed and built again has its old id, and the same task gives the same
-observation in every run (Gymnasium's reset contract).
+structure, so a formula freed and built again has its old id (unless its hash met another live
+formula's, which moves it to the next free id), and the same task gives the same observation in
+every run (Gymnasium's reset contract).
 
 The constructors also apply the cheap, always-sound rewrites (constant folding, flattening and
 sorting of ``&``/``|``, idempotence, absorption, ``F F a = F a`` ...). Because they run on every

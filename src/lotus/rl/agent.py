@@ -16,6 +16,7 @@ import torch
 from torch import nn
 from torch.distributions import Categorical, Distribution, Normal
 
+from lotus.ltl.formula import Formula, formula_by_id
 from lotus.rl.networks import make_obs_net, mlp
 
 TASK_GRAD_CHOICES = ("rl", "none")
@@ -193,18 +194,29 @@ class Agent(nn.Module):
 
 class TaskEmbeddingCache:
     """Formula id → embedding while the weights are fixed (one rollout): only new formulas are
-    encoded. ``clear()`` after every optimiser step."""
+    encoded. ``clear()`` after every optimiser step.
+
+    Keyed by id: a formula that is freed, and a different one built later that hashes to its id,
+    would share an entry. Whoever keeps the cache past the formulas' owners ``hold``s them
+    (evaluation does; PPO's rollout buffer holds its own and the cache lives one rollout).
+    """
 
     def __init__(self, agent: Agent) -> None:
         self.agent = agent
         self._row: dict[int, int] = {}
         self._chunks: list[torch.Tensor] = []
         self._table: torch.Tensor | None = None
+        self._formulas: set[Formula] = set()
+
+    def hold(self, task_ids: np.ndarray) -> None:
+        """Keep the formulas with these (observed) ids alive until :meth:`clear`."""
+        self._formulas.update(map(formula_by_id, np.unique(task_ids).tolist()))
 
     def clear(self) -> None:
         self._row.clear()
         self._chunks.clear()
         self._table = None
+        self._formulas.clear()
 
     def __len__(self) -> int:
         return len(self._row)
@@ -217,8 +229,8 @@ class TaskEmbeddingCache:
         row = self._row
         rows = [row.get(i, -1) for i in task_ids.tolist()]
         if -1 in rows:
-            # First-occurrence order (not id order): ids differ between processes, and a resumed
-            # run must batch the encoder exactly as the uninterrupted one did.
+            # First-occurrence order (not id order): a resumed run must batch the encoder exactly
+            # as the uninterrupted one did, whatever ids its formulas got.
             ids = task_ids.tolist()
             new = list(dict.fromkeys(i for i, r in zip(ids, rows, strict=True) if r == -1))
             for i in new:
