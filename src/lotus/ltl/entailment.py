@@ -7,7 +7,6 @@ families collapse: after ``a`` is seen, ``F b | F (a & F b)`` must become ``F b`
 
 from __future__ import annotations
 
-import weakref
 from typing import Final
 
 from lotus.ltl.formula import (
@@ -35,16 +34,23 @@ def entails(a: Formula, b: Formula) -> bool:
         return False
     # The memo must not keep b alive: small formulas shared by many tasks (``F a``) are compared
     # with thousands of others, and memos holding them tied every task into one web that was
-    # never freed. So it is keyed by b's id and checks b's weak reference; an id alone could name
-    # a newer formula that hashes like a dead one (lotus.ltl.formula).
+    # never freed. So it is keyed by b's id, and the value is one of b's own objects, which says
+    # both the answer and that the entry is b's: ``b.text`` for True, ``b._sort_key`` for False.
+    # An id alone could name a newer formula that hashes like a dead one (lotus.ltl.formula);
+    # the memo holds the object, so no other formula can have it. Nothing is allocated per
+    # entry: a (weakref, bool) pair per entry gave the cyclic collector so much to scan that the
+    # env stepped 1.4x slower.
     memo = a._entails
     found = memo.get(b.id)
-    if found is not None and found[0]() is b:
-        return found[1]
+    if found is not None:
+        if found is b.text:
+            return True
+        if found is b._sort_key:
+            return False
     result = _entails(a, b)
     if len(memo) >= _MEMO_SIZE:  # long-lived formulas (propositions) would gather dead entries
         memo.clear()
-    memo[b.id] = (weakref.ref(b), result)  # one shared weakref per formula (CPython reuses it)
+    memo[b.id] = b.text if result else b._sort_key
     return result
 
 
