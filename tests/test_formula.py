@@ -176,14 +176,21 @@ def test_ids_and_text() -> None:
     assert TRUE.is_constant and FALSE.is_constant and not a.is_constant and not f.is_constant
 
 
+@pytest.mark.usefixtures("unreferenced_formulas_freed")
 def test_building_an_existing_formula_interns_nothing_new() -> None:
-    held = parse("F (a & X b)")
-    before = interned_count()
-    assert parse("F (X b & a)") is held
-    assert interned_count() == before
-    fresh = parse("F (a & X zz_fresh_prop)")
-    assert interned_count() == before + 4  # zz_fresh_prop, X zz_fresh_prop, the &, the F
-    assert fresh.text == "F (a & X zz_fresh_prop)"
+    # Counts move only with what this test builds: nothing kept for recency is pushed out, and
+    # the cyclic collector frees no one else's garbage meanwhile.
+    gc.disable()
+    try:
+        held = parse("F (a & X b)")
+        before = interned_count()
+        assert parse("F (X b & a)") is held
+        assert interned_count() == before
+        fresh = parse("F (a & X zz_fresh_prop)")
+        assert interned_count() == before + 4  # zz_fresh_prop, X zz_fresh_prop, the &, the F
+        assert fresh.text == "F (a & X zz_fresh_prop)"
+    finally:
+        gc.enable()
 
 
 @pytest.mark.usefixtures("unreferenced_formulas_freed")

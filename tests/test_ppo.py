@@ -217,7 +217,8 @@ class ReachTarget:
             {"obs": gym.spaces.Box(-2, 2, (1,), np.float32), "task": gym.spaces.Discrete(2**30)})
         self.single_action_space = gym.spaces.Box(-0.25, 0.25, (1,), np.float32)
         self.propositions = ("a",)
-        self.task = parse("F a").id
+        self.formula = parse("F a")  # an observation names it by id: the env holds it
+        self.task = self.formula.id
 
     def _obs(self) -> dict[str, np.ndarray]:
         return {"obs": self.x[:, None].astype(np.float32),

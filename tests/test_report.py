@@ -187,7 +187,8 @@ def test_the_embedding_figure_is_drawn_for_the_rgcn_run(sweep, report):
     centroids = []
     for i, kind in enumerate(kinds):
         sampler, rng = split_sampler("letterworld", *kind), np.random.default_rng(i)
-        ids = np.asarray([sampler.sample(rng).id for _ in range(20)])
+        tasks = [sampler.sample(rng) for _ in range(20)]  # held while their ids are read
+        ids = np.asarray([f.id for f in tasks])
         with torch.inference_mode():
             vectors = agent.eval_embedding(agent.embed_tasks(ids)).numpy().astype(np.float64)
         centroids.append(vectors.mean(axis=0))

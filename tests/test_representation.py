@@ -428,7 +428,8 @@ def test_routing_with_rgtn_encoder():
 
     vocab = Vocabulary(list("abcd"))
     enc = encoders.make("rgtn", vocab)
-    ids = np.array([parse(t).id for t in ["F a", "a U b", "F (a & F b)", "!c U d"] * 4])
+    tasks = [parse(t) for t in ["F a", "a U b", "F (a & F b)", "!c U d"] * 4]  # ids name them
+    ids = np.array([f.id for f in tasks])
     heads = nn.Linear(enc.output_dim, A)
     rep = TaskRepresentation(enc.output_dim, A, True, RepresentationConfig())
     mean = enc.encode_ids(ids)
