@@ -29,6 +29,7 @@ from lotus.ltl import (
     Or,
     Until,
     formula_by_id,
+    formulas_by_ids,
     from_tuple,
     interned_count,
     keep_recent,
@@ -174,6 +175,18 @@ def test_ids_and_text() -> None:
     assert f.name is None
     assert TRUE.op == "true" and FALSE.op == "false"
     assert TRUE.is_constant and FALSE.is_constant and not a.is_constant and not f.is_constant
+
+
+@pytest.mark.usefixtures("unreferenced_formulas_freed")
+def test_formulas_by_ids_gives_each_live_formula_once_and_names_a_freed_one() -> None:
+    f, g = parse("a U (b & X c)"), parse("F zz_held")
+    ids = np.array([[f.id, g.id], [f.id, f.id]])  # as a rollout buffer stores them
+    assert formulas_by_ids(ids.ravel().tolist()) == {f, g}
+    assert formulas_by_ids([]) == set()
+    gone_id = parse("F (zz_by_ids_gone & X a)").id
+    gc.collect()
+    with pytest.raises(IndexError, match=f"no live formula has id {gone_id}"):
+        formulas_by_ids([f.id, gone_id])
 
 
 @pytest.mark.usefixtures("unreferenced_formulas_freed")

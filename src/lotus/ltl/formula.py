@@ -225,6 +225,14 @@ def formula_by_id(index: int) -> Formula:
     return node
 
 
+def formulas_by_ids(ids: Iterable[int]) -> set[Formula]:
+    """The live formulas with these ids, each once: a holder of ids keeps this set to keep them.
+
+    Raises ``IndexError`` (see :func:`formula_by_id`) if one of them has been freed.
+    """
+    return set(map(formula_by_id, set(ids)))
+
+
 def keep_recent(n: int) -> None:
     """Keep the ``n`` newest formulas alive even when nothing else references them.
 
@@ -449,6 +457,7 @@ from lotus.ltl.entailment import entails  # noqa: E402
 __all__ = [
     "ALWAYS", "AND", "BUILDERS", "EVENTUALLY", "FALSE", "FALSE_OP", "NEXT", "NOT", "OPERATORS",
     "OR", "PROP", "TRUE", "TRUE_OP", "UNARY_OPERATORS", "UNTIL", "Always", "And", "Eventually",
-    "Formula", "Implies", "Next", "Not", "Or", "Until", "formula_by_id", "interned_count",
+    "Formula", "Implies", "Next", "Not", "Or", "Until", "formula_by_id", "formulas_by_ids",
+    "interned_count",
     "junction", "keep_recent", "prop", "propositions_mask",
 ]

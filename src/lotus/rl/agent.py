@@ -16,7 +16,7 @@ import torch
 from torch import nn
 from torch.distributions import Categorical, Distribution, Normal
 
-from lotus.ltl.formula import Formula, formula_by_id
+from lotus.ltl.formula import Formula, formulas_by_ids
 from lotus.rl.networks import make_obs_net, mlp
 
 TASK_GRAD_CHOICES = ("rl", "none")
@@ -210,7 +210,7 @@ class TaskEmbeddingCache:
 
     def hold(self, task_ids: np.ndarray) -> None:
         """Keep the formulas with these (observed) ids alive until :meth:`clear`."""
-        self._formulas.update(map(formula_by_id, np.unique(task_ids).tolist()))
+        self._formulas |= formulas_by_ids(task_ids.ravel().tolist())
 
     def clear(self) -> None:
         self._row.clear()

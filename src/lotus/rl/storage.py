@@ -10,7 +10,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from lotus.ltl.formula import Formula, formula_by_id
+from lotus.ltl.formula import Formula, formulas_by_ids
 
 
 class RolloutBuffer:
@@ -45,7 +45,7 @@ class RolloutBuffer:
 
     def hold(self, task_ids: np.ndarray) -> None:
         """Keep the formulas with these ids alive until :meth:`reset`."""
-        self.formulas.update(map(formula_by_id, np.unique(task_ids).tolist()))
+        self.formulas |= formulas_by_ids(task_ids.ravel().tolist())
 
     def add(
         self,
