@@ -34,6 +34,7 @@ representation:
   bisim_scale: null
   bisim_transition: null
   sample_at_eval: null
+  mean_squash: null
 ppo:
   num_steps: 128
   gamma: 0.94
@@ -53,9 +54,9 @@ log:
   interval: 1
   tensorboard: false
   progress: false
-frames: 150000
+frames: 1000000
 seed: 1
-out: results/sweep-letterworld/runs/hgt-partially_ordered-s1
+out: results/sweep-letterworld-1m-c/runs/hgt-partially_ordered-s1
 device: cpu
 threads: 1
 checkpoint_every: 10
