@@ -7,19 +7,29 @@ to the encoder output and route which losses reach the encoder (``task_grad``).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import torch
 from torch import nn
 from torch.distributions import Categorical, Distribution, Normal
+from torch.nn import functional as F
 
 from lotus.ltl.formula import Formula, formulas_by_ids
 from lotus.rl.networks import make_obs_net, mlp
 
 TASK_GRAD_CHOICES = ("rl", "none")
+
+# LTL2Action's Gaussian head: mean 2·tanh(·) and std softplus(tanh(·)) + 1e-3, both from the
+# actor's last hidden layer. The std stays within [0.31, 1.31]: a free log std (CleanRL's) is
+# pushed up without limit by the entropy bonus, because Adam moves it by ~lr per step whatever
+# the bonus's size. On ZoneEnv (entropy 0.003, 320 minibatches per update) it grew from 1 to
+# ~60 in 46 updates, and the clipped actions became random bang-bang.
+MEAN_SCALE = 2.0
+MIN_STD = 1e-3
 
 
 @dataclass
@@ -66,12 +76,20 @@ class Agent(nn.Module):
         elif isinstance(action_space, gym.spaces.Box):
             self.continuous = True
             act_dim = int(np.prod(action_space.shape))
-            self.actor = mlp(features, actor_hidden, act_dim, nn.ReLU, out_gain=0.01)
-            # State-independent log std as in CleanRL: simple and stable for PPO.
-            self.log_std = nn.Parameter(torch.zeros(act_dim))
+            # One linear layer for the means and the stds together: the same as LTL2Action's two.
+            self.actor = mlp(features, actor_hidden, 2 * act_dim, nn.ReLU, out_gain=0.01)
         else:
             raise ValueError(f"unsupported action space {action_space}")
         self.critic = mlp(features, critic_hidden, 1, nn.Tanh, out_gain=1.0)
+
+    def load_state_dict(self, state_dict: Mapping[str, Any], strict: bool = True,
+                        assign: bool = False) -> Any:
+        if "log_std" in state_dict:
+            raise ValueError(
+                "this checkpoint's agent has a free action log std, which lotus-rl replaced by "
+                "LTL2Action's bounded std head (the entropy bonus inflated the free one without "
+                "limit on ZoneEnv): it cannot be loaded or continued; train the run again")
+        return super().load_state_dict(state_dict, strict=strict, assign=assign)
 
     @property
     def device(self) -> torch.device:
@@ -97,7 +115,9 @@ class Agent(nn.Module):
         value = self.critic(features).squeeze(-1)
         out = self.actor(features)
         if self.continuous:
-            dist: Distribution = Normal(out, self.log_std.exp().expand_as(out), validate_args=False)
+            mean, std = torch.tanh(out).chunk(2, dim=-1)
+            dist: Distribution = Normal(MEAN_SCALE * mean, F.softplus(std) + MIN_STD,
+                                        validate_args=False)
         else:
             dist = Categorical(logits=out, validate_args=False)
         return dist, value
