@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import math
 import weakref
 
 import gymnasium as gym
@@ -262,6 +263,36 @@ def test_continuous_actions(timeout_as_terminal):
     # Truncations bootstrap only when timeouts are not terminal.
     assert (ppo.buffer.ends.sum() > 0) == timeout_as_terminal
     assert np.mean(returns[-3:]) > np.mean(returns[:3])
+
+
+def test_the_action_std_stays_bounded_however_hard_the_entropy_bonus_pushes():
+    # A free log std grew without limit under ZoneEnv's entropy bonus (Adam moves it by ~lr per
+    # step whatever the bonus's size); LTL2Action's head keeps the std within [0.31, 1.31].
+    torch.manual_seed(0)
+    env = ReachTarget()
+    agent = Agent((1,), env.single_action_space, encoders.make("none", Vocabulary(["a"])))
+    obs = torch.randn(64, 1) * 100  # far outside anything seen in training, too
+    no_task = agent.embed_tasks(np.zeros(64, dtype=np.int64))
+    optimiser = torch.optim.Adam(agent.parameters(), lr=1e-2)
+    for _ in range(300):  # a free log std would reach e^3 ≈ 20 here
+        dist, _ = agent.heads(obs, no_task)
+        loss = -dist.entropy().sum(-1).mean()
+        optimiser.zero_grad()
+        loss.backward()
+        optimiser.step()
+    dist, _ = agent.heads(obs, no_task)
+    top = math.log1p(math.e) + 1e-3  # softplus(1) + the floor
+    assert 1.2 < dist.stddev.max().item() <= top + 1e-6  # pushed to the top of its range only
+    assert dist.stddev.min().item() >= math.log1p(math.exp(-1)) + 1e-3 - 1e-6
+    assert dist.mean.abs().max().item() <= 2.0
+
+
+def test_a_checkpoint_with_a_free_log_std_is_refused_with_a_clear_error():
+    agent = Agent((1,), ReachTarget().single_action_space, encoders.make("none", Vocabulary(["a"])))
+    old = {**agent.state_dict(), "log_std": torch.zeros(1)}
+    with pytest.raises(ValueError, match=r"free action log std.*train the run again"):
+        agent.load_state_dict(old)
+    agent.load_state_dict(agent.state_dict())  # its own state still loads
 
 
 class DiscountedReach(ReachTarget):
