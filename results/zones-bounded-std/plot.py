@@ -1,0 +1,58 @@
+"""ZoneEnv before and after the bounded action std: training success and policy entropy per update.
+
+    .venv/bin/python results/zones-bounded-std/plot.py   # writes curves.png beside it
+
+"free std": the agent's action std was a free parameter (code c5788da and before); "bounded":
+LTL2Action's head, std in [0.31, 1.31] (ca8b7c4). Same configs and seed; 65,536 frames per update.
+"""
+
+import csv
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+HERE = Path(__file__).parent
+RESULTS = HERE.parent
+PANELS = {  # title -> {label: progress.csv}
+    "No LTL, the fixed task F yellow": {
+        "free std": RESULTS / "zones-probe/none-F-yellow-s1/progress.csv",
+        "bounded": HERE / "none-F-yellow-s1/progress.csv",
+    },
+    "RGTN, i.i.d. partially-ordered tasks": {
+        "free std": RESULTS / "zones-probe/runs/rgtn-partially_ordered-s1/progress.csv",
+        "bounded": HERE / "runs/rgtn-partially_ordered-s1/progress.csv",
+    },
+    "RGTN, i.i.d. avoidance tasks": {
+        "free std": HERE / "free-std-runs/rgtn-avoidance-s1/progress.csv",
+        "bounded": RESULTS / "sweep-zones/runs/rgtn-avoidance-s1/progress.csv",
+    },
+}
+
+
+def read(path: Path) -> tuple[list[float], list[float], list[float]]:
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    frames = [int(r["frames"]) / 1e6 for r in rows]
+    return frames, [float(r["success_rate"]) for r in rows], [float(r["entropy"]) for r in rows]
+
+
+fig, axes = plt.subplots(2, len(PANELS), figsize=(4.2 * len(PANELS), 5.6), sharex="col")
+for col, (title, runs) in enumerate(PANELS.items()):
+    for label, path in runs.items():
+        if not path.is_file():
+            continue
+        frames, success, entropy = read(path)
+        axes[0, col].plot(frames, success, marker=".", label=label)
+        axes[1, col].plot(frames, entropy, marker=".", label=label)
+    axes[0, col].set_title(title, fontsize=10)
+    axes[0, col].set_ylim(0, 1)
+    axes[1, col].set_xlabel("frames (millions)")
+    axes[0, col].legend(fontsize=8)
+axes[0, 0].set_ylabel("training success rate")
+axes[1, 0].set_ylabel("policy entropy (2-D Gaussian)")
+fig.suptitle("ZoneEnv, published PPO settings, seed 1: free vs bounded action std", fontsize=11)
+fig.tight_layout()
+fig.savefig(HERE / "curves.png", dpi=110)
