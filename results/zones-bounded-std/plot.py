@@ -23,7 +23,8 @@ PANELS = {  # title -> {label: progress.csv}
     },
     "RGTN, i.i.d. partially-ordered tasks": {
         "free std": RESULTS / "zones-probe/runs/rgtn-partially_ordered-s1/progress.csv",
-        "bounded": HERE / "runs/rgtn-partially_ordered-s1/progress.csv",
+        # The 22M-frame sweep run: the 2M-frame probe run of this folder, continued.
+        "bounded": RESULTS / "sweep-zones/runs/rgtn-partially_ordered-s1/progress.csv",
     },
     "RGTN, i.i.d. avoidance tasks": {
         "free std": HERE / "free-std-runs/rgtn-avoidance-s1/progress.csv",
@@ -45,8 +46,8 @@ for col, (title, runs) in enumerate(PANELS.items()):
         if not path.is_file():
             continue
         frames, success, entropy = read(path)
-        axes[0, col].plot(frames, success, marker=".", label=label)
-        axes[1, col].plot(frames, entropy, marker=".", label=label)
+        axes[0, col].plot(frames, success, marker=".", markersize=3, label=label)
+        axes[1, col].plot(frames, entropy, marker=".", markersize=3, label=label)
     axes[0, col].set_title(title, fontsize=10)
     axes[0, col].set_ylim(0, 1)
     axes[1, col].set_xlabel("frames (millions)")

@@ -1,0 +1,61 @@
+env:
+  name: zones
+  tasks: Until_1_2_1_1
+  num_envs: 16
+  options: {}
+encoder:
+  name: lotus
+  options: {}
+agent:
+  obs_net: auto
+  actor_hidden:
+  - 64
+  - 64
+  - 64
+  critic_hidden:
+  - 64
+  - 64
+  task_grad: rl
+representation:
+  encoder_grad: null
+  tlpg_weight: null
+  bisim_weight: null
+  dynamics_weight: null
+  tlpg_signal: null
+  init_std: null
+  min_std: null
+  max_std: null
+  gamma: null
+  dynamics_hidden: null
+  pairs: null
+  bisim_latent: null
+  bisim_scale: null
+  bisim_transition: null
+  sample_at_eval: null
+  mean_squash: null
+ppo:
+  num_steps: 4096
+  gamma: 0.998
+  gae_lambda: 0.95
+  lr: 0.0003
+  adam_eps: 1.0e-08
+  epochs: 10
+  batch_size: 2048
+  clip: 0.2
+  clip_vloss: true
+  ent_coef: 0.003
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  norm_adv: false
+  timeout_as_terminal: true
+log:
+  interval: 1
+  tensorboard: false
+  progress: false
+frames: 22000000
+seed: 1
+out: results/sweep-zones/runs/lotus-avoidance-s1
+device: cpu
+threads: 1
+checkpoint_every: 2
+deterministic: false
