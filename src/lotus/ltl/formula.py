@@ -458,6 +458,5 @@ __all__ = [
     "ALWAYS", "AND", "BUILDERS", "EVENTUALLY", "FALSE", "FALSE_OP", "NEXT", "NOT", "OPERATORS",
     "OR", "PROP", "TRUE", "TRUE_OP", "UNARY_OPERATORS", "UNTIL", "Always", "And", "Eventually",
     "Formula", "Implies", "Next", "Not", "Or", "Until", "formula_by_id", "formulas_by_ids",
-    "interned_count",
-    "junction", "keep_recent", "prop", "propositions_mask",
+    "interned_count", "junction", "keep_recent", "prop", "propositions_mask",
 ]
