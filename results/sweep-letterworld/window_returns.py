@@ -11,17 +11,18 @@ last window holds what is left over: at 1,001,472 frames and 200k-frame windows,
 from __future__ import annotations
 
 import argparse
-import csv
+import math
 from pathlib import Path
+
+from lotus.experiments.logger import read_csv
 
 
 def window_means(progress: Path, window: int) -> list[float]:
     sums: dict[int, list[float]] = {}
-    with progress.open(newline="") as f:
-        for row in csv.DictReader(f):
-            if row["return"] == "":
-                continue  # an update in which no episode ended
-            sums.setdefault((int(row["frames"]) - 1) // window, []).append(float(row["return"]))
+    for row in read_csv(progress):
+        if math.isnan(row["return"]):
+            continue  # an update in which no episode ended
+        sums.setdefault((int(row["frames"]) - 1) // window, []).append(row["return"])
     return [sum(v) / len(v) for _, v in sorted(sums.items())]
 
 

@@ -6,10 +6,11 @@
 LTL2Action's head, std in [0.31, 1.31] (ca8b7c4). Same configs and seed; 65,536 frames per update.
 """
 
-import csv
 from pathlib import Path
 
 import matplotlib
+
+from lotus.experiments.logger import read_csv
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -34,10 +35,9 @@ PANELS = {  # title -> {label: progress.csv}
 
 
 def read(path: Path) -> tuple[list[float], list[float], list[float]]:
-    with path.open(newline="") as f:
-        rows = list(csv.DictReader(f))
-    frames = [int(r["frames"]) / 1e6 for r in rows]
-    return frames, [float(r["success_rate"]) for r in rows], [float(r["entropy"]) for r in rows]
+    rows = read_csv(path)
+    frames = [r["frames"] / 1e6 for r in rows]
+    return frames, [r["success_rate"] for r in rows], [r["entropy"] for r in rows]
 
 
 fig, axes = plt.subplots(2, len(PANELS), figsize=(4.2 * len(PANELS), 5.6), sharex="col")
