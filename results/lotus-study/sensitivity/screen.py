@@ -1,6 +1,7 @@
 """Issue 5's one-seed screen of the LOTUS defaults (configs/sweeps/lotus-sensitivity.yaml).
 
-    .venv/bin/python results/lotus-study/sensitivity/screen.py > results/lotus-study/sensitivity/screen.md
+    .venv/bin/python results/lotus-study/sensitivity/screen.py \
+        > results/lotus-study/sensitivity/screen.md
 
 Per variant (seed 1, 301,056 frames, partially-ordered LetterWorld tasks): the training success
 rate averaged over the last 10 logged updates, the first frames at which it reached 0.5, and the
