@@ -98,9 +98,8 @@ def test_each_variant_trains_and_logs_its_losses(tmp_path, name):
     # Only routed terms are in the loss: TLPG everywhere; bisimulation in the lotus family only.
     assert "rep_tlpg" in header
     assert ("rep_bisim" in header) == (name != "tlpg")
-    # Clip groups: heads | encoder + ϱ | dynamics without the RL route, else heads+encoder | dyn.
-    assert "grad_norm_1" in header
-    assert ("grad_norm_2" in header) == (rcfg.encoder_grad != "all")
+    # Clip groups: heads | encoder + ϱ | dynamics, whatever the route (clip_groups="apart").
+    assert "grad_norm_1" in header and "grad_norm_2" in header
     assert rcfg.encoder_grad == {"tlpg": "tlpg", "lotus-all": "all"}.get(name, "tlpg+bisim")
     assert type(run.agent.encoder).__name__ == ("RGCN" if name == "rgcn+lotus" else "RGTN")
 
@@ -121,9 +120,12 @@ def test_cli_trains_a_variant_with_representation_overrides(tmp_path, capsys):
 # --------------------------------------------------------------------------- gradient routing
 
 
-@pytest.mark.parametrize("encoder_grad", ["tlpg+bisim", "all"])
-def test_clip_groups_keep_the_dynamics_model_alone(tmp_path, encoder_grad):
-    cfg = tiny(tmp_path / "r", "lotus", representation={"encoder_grad": encoder_grad})
+@pytest.mark.parametrize(("encoder_grad", "grouping"),
+                         [("tlpg+bisim", "apart"), ("all", "apart"), ("all", "joint"),
+                          ("tlpg+bisim", "joint")])
+def test_clip_groups_keep_the_dynamics_model_alone(tmp_path, encoder_grad, grouping):
+    cfg = tiny(tmp_path / "r", "lotus",
+               representation={"encoder_grad": encoder_grad, "clip_groups": grouping})
     agent = build_agent(cfg, agent_spec(make_env(cfg)), torch.device("cpu"))
     groups = clip_groups(agent, agent.representation)
     ids = [{id(p) for p in g} for g in groups]
@@ -132,7 +134,7 @@ def test_clip_groups_keep_the_dynamics_model_alone(tmp_path, encoder_grad):
     assert ids[-1] == {id(p) for p in agent.representation.dynamics.parameters()}
     encoder = {id(p) for p in agent.encoder.parameters()}
     heads = {id(p) for p in agent.actor.parameters()}
-    if encoder_grad == "all":  # the RL loss trains the encoder: clipped with the heads
+    if encoder_grad == "all" and grouping == "joint":  # RGTN's clipping: encoder with heads
         assert len(groups) == 2 and encoder | heads <= ids[0]
     else:
         assert len(groups) == 3 and heads <= ids[0] and encoder <= ids[1]
@@ -198,7 +200,8 @@ def test_rl_loss_reaches_the_encoder_only_when_routed(tmp_path, encoder_grad):
         return rep.losses(RepresentationBatch(
             out.task_embedding, mb.extras["psi_pi"], mb.actions, mb.rewards,
             mb.extras["next_mean"], mb.ends, returns=mb.returns, advantages=mb.advantages,
-            values=mb.values), torch.Generator().manual_seed(0))
+            values=mb.values, old_log_prob=mb.extras["psi_logp"]),
+            torch.Generator().manual_seed(0))
 
     tlpg_enc, tlpg_heads = encoder_grads_of(agent, rep_terms()["tlpg"])
     assert tlpg_enc and not tlpg_heads

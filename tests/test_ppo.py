@@ -376,7 +376,7 @@ def test_representation_hooks_store_and_replay_the_rollout_embedding():
     # The shape issue 5's task policy takes: sample ψ̂_π ~ N(ψ̂, 0.1) in the rollout, store it, and
     # give the stored sample to the heads in updates (so PPO's first ratio is exactly 1).
     class NoisyAgent(Agent):
-        def rollout_embedding(self, mean):
+        def rollout_embedding(self, mean, task_ids, starts):
             psi = mean + 0.1 * torch.randn_like(mean)
             return psi, {"psi": psi}
 

@@ -41,14 +41,17 @@ def make_batch(mean: torch.Tensor, seed: int = 0, ends_every: int = 5) -> Repres
     rewards = torch.randint(-1, 2, (b,), generator=g).float()
     ends = torch.zeros(b, dtype=torch.bool)
     ends[::ends_every] = True
+    psi_pi = mean.detach() + 0.1 * torch.randn(mean.shape, generator=g)
     return RepresentationBatch(
         mean=mean,
-        psi_pi=mean.detach() + 0.1 * torch.randn(mean.shape, generator=g),
+        psi_pi=psi_pi,
         actions=torch.randint(0, A, (b,), generator=g),
         rewards=rewards,
         next_mean=torch.randn(mean.shape, generator=g),
         ends=ends,
         returns=torch.randn(b, generator=g),
+        # log π(ψ̂_π) when drawn, at the policy's initial ϱ = 0.1 (the clipped update's ratio).
+        old_log_prob=torch.distributions.Normal(mean.detach(), 0.1).log_prob(psi_pi).sum(-1),
     )
 
 
@@ -527,14 +530,15 @@ def test_integration_recipe_one_rollout_and_update():
     opt = torch.optim.Adam(params, lr=1e-2)
     tasks = torch.randn(t_steps + 1, n_envs, feat)  # task features per step (+ the one after)
     g = gen(11)
-    psi_pi, psi_mean, actions = [], [], []
+    psi_pi, psi_logp, psi_mean, actions = [], [], [], []
     with torch.inference_mode():  # 1. rollout, as PPO.collect runs it
         for t in range(t_steps):
             mean = encoder(tasks[t])
-            sample, _ = rep.sample(mean, g)
+            sample, logp = rep.sample(mean, g)
             logits = heads(rep.embed_for_policy(mean, sample))
             actions.append(logits.argmax(-1))
             psi_pi.append(sample)
+            psi_logp.append(logp)
             psi_mean.append(mean)
         last_mean = encoder(tasks[t_steps])
     rewards = torch.randint(-1, 2, (t_steps, n_envs), generator=g).float()
@@ -546,7 +550,8 @@ def test_integration_recipe_one_rollout_and_update():
     before = [p.detach().clone() for p in encoder.parameters()]
     mean = encoder(flat(tasks[:t_steps]))  # 3. update, current weights
     batch = RepresentationBatch(mean, flat(torch.stack(psi_pi)), flat(torch.stack(actions)),
-                                flat(rewards), flat(next_mean), flat(ends).bool())
+                                flat(rewards), flat(next_mean), flat(ends).bool(),
+                                returns=flat(rewards), old_log_prob=flat(torch.stack(psi_logp)))
     terms = rep.losses(batch, g)
     logits = heads(rep.embed_for_policy(mean, batch.psi_pi))
     rl = -torch.distributions.Categorical(logits=logits).log_prob(batch.actions).mean()

@@ -58,7 +58,12 @@ class RepresentationSection:
     tlpg_weight: float | None = None
     bisim_weight: float | None = None
     dynamics_weight: float | None = None
-    tlpg_signal: str | None = None  # reward | return | advantage
+    tlpg_signal: str | None = None  # advantage | reward | return
+    tlpg_update: str | None = None  # clipped | reinforce
+    tlpg_clip: float | None = None
+    sample_every: str | None = None  # step | segment
+    heads_input: str | None = None  # sample | mean
+    clip_groups: str | None = None  # apart | joint
     init_std: float | None = None
     min_std: float | None = None
     max_std: float | None = None

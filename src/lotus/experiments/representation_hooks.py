@@ -38,6 +38,7 @@ import torch
 from torch import nn
 
 from lotus.experiments.config import Config, ConfigError
+from lotus.ltl.formula import formula_by_id
 from lotus.representation import (
     RepresentationBatch,
     RepresentationConfig,
@@ -108,12 +109,24 @@ class RepresentationHooks:
         self.loss_gen = torch.Generator().manual_seed(_stream_seed(seed, 2))
         self._sums: dict[str, float] = {}
         self._count = 0
+        # Task-level sampling: each env's held ψ̂_π, its log-probability when drawn, and the
+        # formula it was drawn for (``None`` until the first rollout step).
+        self._held_psi: torch.Tensor | None = None
+        self._held_logp: torch.Tensor | None = None
+        self._held_ids: np.ndarray | None = None
+        self._held_formulas: list[Any] = []
 
     @classmethod
     def build(cls, agent: Agent, rcfg: RepresentationConfig, seed: int) -> RepresentationHooks:
         """A ``TaskRepresentation`` for ``agent`` (its task dim and action space), attached."""
         dim, discrete = action_dim(agent.action_space)
-        rep = TaskRepresentation(agent.task_dim, dim, discrete, rcfg).to(agent.device)
+        # Initialised from a stream of its own: the global RNG, which drives the agent's action
+        # sampling, is left where the plain encoder's run has it (so a run whose add-on changes
+        # nothing is that run, bit for bit).
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(_stream_seed(seed, 3))
+            rep = TaskRepresentation(agent.task_dim, dim, discrete, rcfg)
+        rep = rep.to(agent.device)
         hooks = cls(rep, seed)
         hooks.attach(agent)
         return hooks
@@ -135,10 +148,56 @@ class RepresentationHooks:
             encode = agent.embed_tasks
             agent.embed_tasks = lambda task_ids: torch.tanh(encode(task_ids))
 
-    def rollout_embedding(self, mean: torch.Tensor
+    def rollout_embedding(self, mean: torch.Tensor, task_ids: np.ndarray, starts: np.ndarray
                           ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """A fresh ψ̂_π per env step (``sample_every="step"``), or per task segment: drawn when
+        an env's formula changes (episode start or progression) and held until the next change.
+        Either way one draw per env per step is taken from the generator, so the stream's
+        position does not depend on the data. ``psi_draw`` marks the rows of a new draw."""
+        config = self.representation.config
         psi, logp = self.representation.sample(mean, self.rollout_gen)
-        return psi, {"psi_pi": psi, "psi_logp": logp}
+        if config.sample_every == "step":
+            return self._seen(mean, psi), {"psi_pi": psi, "psi_logp": logp}
+        ids = np.asarray(task_ids, dtype=np.int64)
+        if self._held_psi is None:
+            new = np.ones(len(ids), dtype=bool)
+            self._held_psi, self._held_logp = psi, logp
+            self._held_formulas = [None] * len(ids)
+        else:
+            new = np.asarray(starts, dtype=bool) | (ids != self._held_ids)
+            where = torch.as_tensor(new, device=psi.device)
+            self._held_psi = torch.where(where[:, None], psi, self._held_psi)
+            self._held_logp = torch.where(where, logp, self._held_logp)
+        self._held_ids = ids.copy()
+        for i in np.flatnonzero(new).tolist():  # held alive, so an id keeps naming its formula
+            self._held_formulas[i] = formula_by_id(int(ids[i]))
+        draw = torch.as_tensor(new, dtype=psi.dtype, device=psi.device)
+        return self._seen(mean, self._held_psi), {"psi_pi": self._held_psi,
+                                                  "psi_logp": self._held_logp, "psi_draw": draw}
+
+    def _seen(self, mean: torch.Tensor, psi: torch.Tensor) -> torch.Tensor:
+        """What the heads act on: the sample, or the mean under ``heads_input="mean"`` (the
+        samples then only enter the losses, as an auxiliary task)."""
+        return mean if self.representation.config.heads_input == "mean" else psi
+
+    def state_dict(self) -> dict[str, Any]:
+        """The held task-level samples (empty under per-step sampling), for checkpoints."""
+        if self._held_psi is None:
+            return {}
+        return {"psi": self._held_psi.cpu().clone(), "logp": self._held_logp.cpu().clone(),
+                "formulas": list(self._held_formulas)}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        if not state:
+            self._held_psi = self._held_logp = self._held_ids = None
+            self._held_formulas = []
+            return
+        device = self.representation.policy.raw_log_std.device
+        self._held_psi = state["psi"].to(device)
+        self._held_logp = state["logp"].to(device)
+        self._held_formulas = list(state["formulas"])
+        self._held_ids = np.fromiter((f.id for f in self._held_formulas), dtype=np.int64,
+                                     count=len(self._held_formulas))
 
     def update_embedding(self, mean: torch.Tensor, extras: dict[str, torch.Tensor]
                          ) -> torch.Tensor:
@@ -169,19 +228,33 @@ class RepresentationHooks:
     def extra_loss(self, agent: Agent, mb: Minibatch, out: AgentOutput
                    ) -> dict[str, torch.Tensor]:
         rep = self.representation
+        mean = out.task_embedding
+        diagnostics: dict[str, torch.Tensor] = {}
         terms = rep.losses(RepresentationBatch(
-            out.task_embedding, mb.extras["psi_pi"], mb.actions, mb.rewards,
+            mean, mb.extras["psi_pi"], mb.actions, mb.rewards,
             mb.extras["next_mean"], mb.ends, returns=mb.returns, advantages=mb.advantages,
-            values=mb.values), self.loss_gen)
-        for name, value in terms.items():
-            self._sums[name] = self._sums.get(name, 0.0) + float(value.detach())
+            values=mb.values, old_log_prob=mb.extras["psi_logp"],
+            draws=mb.extras.get("psi_draw")), self.loss_gen, diagnostics)
+        weighted = rep.weighted(terms)
+        sums = {f"{name}_loss": float(value.detach()) for name, value in terms.items()}
+        sums.update({name: float(value) for name, value in diagnostics.items()})
+        sums["psi_norm"] = float(mean.detach().norm(dim=-1).mean())
+        # What TLPG does to the encoder output: ‖∂(weight · J_TLPG)/∂ψ̂‖ over the minibatch.
+        tlpg = weighted.get("tlpg")
+        if tlpg is not None and tlpg.requires_grad:
+            (grad,) = torch.autograd.grad(tlpg, mean, retain_graph=True)
+            sums["tlpg_grad_norm"] = float(grad.norm())
+        if "psi_draw" in mb.extras:
+            sums["psi_draw_frac"] = float(mb.extras["psi_draw"].mean())
+        for name, value in sums.items():
+            self._sums[name] = self._sums.get(name, 0.0) + value
         self._count += 1
-        return {f"rep_{name}": value for name, value in rep.weighted(terms).items()}
+        return {f"rep_{name}": value for name, value in weighted.items()}
 
     def pop_stats(self) -> dict[str, float]:
         """Mean unweighted losses since the last call, and ϱ now."""
         count = self._count
-        stats = {f"{name}_loss": (total / count if count else math.nan)
+        stats = {name: (total / count if count else math.nan)
                  for name, total in self._sums.items()}
         self._sums, self._count = {}, 0
         stats.update(self.representation.stats())
@@ -191,8 +264,13 @@ class RepresentationHooks:
 def clip_groups(agent: Agent, rep: TaskRepresentation) -> list[list[nn.Parameter]]:
     """Gradient-norm clip groups, the heads' first (so PPO's ``grad_norm`` stays theirs):
 
-    - ``[heads, encoder + ϱ, dynamics model]`` when the RL loss does not reach the encoder;
-    - ``[heads + encoder + ϱ, dynamics model]`` when it does (``rl``, ``all``).
+    - ``[heads, encoder + ϱ, dynamics model]`` by default (``clip_groups="apart"``), whatever
+      reaches the encoder: a large representation gradient on the encoder then cannot shrink
+      the heads' PPO step (in a shared group it scaled the heads' gradient by ~1e-8 once the
+      unclipped TLPG term had run away);
+    - ``[heads + encoder + ϱ, dynamics model]`` with ``clip_groups="joint"`` when the RL loss
+      reaches the encoder (``rl``, ``all``): RGTN's own clipping, so that with zero TLPG and
+      bisimulation weights and ``heads_input="mean"`` the run is RGTN's, bit for bit.
 
     The dynamics model is always clipped alone: its NLL gradient grows as its σ shrinks (36 at
     the first update of a LOTUS run, ~430 at the end, against the encoder's ~0.8), so in a shared
@@ -203,7 +281,7 @@ def clip_groups(agent: Agent, rep: TaskRepresentation) -> list[list[nn.Parameter
     params = list(agent.parameters())
     last = [p for p in params if id(p) in dynamics]
     rest = [p for p in params if id(p) not in dynamics]
-    if "rl" in rep.routes:
+    if "rl" in rep.routes and rep.config.clip_groups == "joint":
         return [rest, last]
     own = {id(p) for p in (*agent.encoder.parameters(), *rep.policy.parameters())}
     return [[p for p in rest if id(p) not in own], [p for p in rest if id(p) in own], last]

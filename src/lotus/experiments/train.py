@@ -183,7 +183,15 @@ def checkpoint_state(cfg: Config, ppo: PPO, spec: dict[str, Any], logger: Logger
         "elapsed": elapsed,
         "episodes": logger.state(),
         "episode_discounted": (ppo.discounted.copy(), ppo.discount.copy()),
+        "episode_starts": ppo.starts.copy(),
+        "representation_state": _addon_state(ppo),
     }
+
+
+def _addon_state(ppo: PPO) -> dict[str, Any]:
+    """The add-on's held task-level samples (none for a plain agent or per-step sampling)."""
+    hooks = hooks_of(ppo.agent)
+    return hooks.state_dict() if hooks is not None else {}
 
 
 def restore(ppo: PPO, state: dict[str, Any]) -> None:
@@ -198,6 +206,11 @@ def restore(ppo: PPO, state: dict[str, Any]) -> None:
         ppo.discounted, ppo.discount = (np.array(a) for a in state["episode_discounted"])
     else:  # a checkpoint from before the discounted return: the episodes under way are unknown
         ppo.discounted = np.full(ppo.num_envs, np.nan)
+    # Older checkpoints have neither: nothing read them before task-level sampling did.
+    ppo.starts = np.array(state.get("episode_starts", np.zeros(ppo.num_envs, dtype=bool)))
+    hooks = hooks_of(ppo.agent)
+    if hooks is not None:
+        hooks.load_state_dict(state.get("representation_state", {}))
     # Last: building the objects above used the RNGs.
     ckpt.set_rng_state(state["rng"], _generators(ppo))
 

@@ -56,6 +56,10 @@ ROUTES: dict[str, frozenset[str]] = {
 }
 BISIM_LATENTS = ("sample", "mean")
 MEAN_SQUASHES = ("none", "tanh")
+TLPG_UPDATES = ("clipped", "reinforce")
+SAMPLE_EVERY = ("step", "segment")
+HEADS_INPUTS = ("sample", "mean")
+CLIP_GROUPINGS = ("apart", "joint")
 
 
 @dataclass
@@ -64,7 +68,12 @@ class RepresentationConfig:
     tlpg_weight: float = 0.1
     bisim_weight: float = 0.5
     dynamics_weight: float = 1.0
-    tlpg_signal: str = "reward"  # reward | return | advantage
+    tlpg_signal: str = "advantage"  # advantage | reward | return
+    tlpg_update: str = "clipped"  # clipped | reinforce
+    tlpg_clip: float = 0.2
+    sample_every: str = "step"  # step | segment
+    heads_input: str = "sample"  # sample | mean
+    clip_groups: str = "apart"  # apart | joint
     init_std: float = 0.1
     min_std: float = 0.01
     max_std: float = 1.0
@@ -85,6 +94,12 @@ class RepresentationConfig:
         _choice("bisim_scale", self.bisim_scale, SCALES)
         _choice("bisim_transition", self.bisim_transition, TRANSITIONS)
         _choice("mean_squash", self.mean_squash, MEAN_SQUASHES)
+        _choice("tlpg_update", self.tlpg_update, TLPG_UPDATES)
+        _choice("sample_every", self.sample_every, SAMPLE_EVERY)
+        _choice("heads_input", self.heads_input, HEADS_INPUTS)
+        _choice("clip_groups", self.clip_groups, CLIP_GROUPINGS)
+        if not 0.0 < self.tlpg_clip < 1.0:
+            raise ValueError(f"representation.tlpg_clip: must be in (0, 1), got {self.tlpg_clip}")
         for name in ("tlpg_weight", "bisim_weight", "dynamics_weight"):
             if getattr(self, name) < 0:
                 raise ValueError(f"representation.{name}: must be >= 0, got {getattr(self, name)}")

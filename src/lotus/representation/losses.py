@@ -1,5 +1,18 @@
-"""The TLPG loss of eq. (3), J = E[−log π^Θ(ψ̂_π | φ) · R̃], and the signals that may stand in
-for R̃, plus small rollout helpers (discounted returns, next-step alignment).
+"""The TLPG loss of eq. (3), J = E[−log π^Θ(ψ̂_π | φ) · R̃], in two forms (``tlpg_update``):
+
+- ``"reinforce"``: eq. (3) as written, −log π · signal on the stored samples. Applied to the
+  same samples over many minibatch steps it has no bound: for a negative signal it pushes the mean
+  away from ψ̂_π with a force ∝ (ψ̂ − ψ̂_π)/ϱ² that grows as it goes and shrinks ϱ too (measured
+  on LetterWorld avoidance: |ψ̂|₁ 21 → 2,637 and the TLPG loss −24 → −1.8e7 in 1M frames).
+- ``"clipped"``: the paper's "optimise with an on-policy method" read as PPO over the taskable
+  MDP's actions: the ratio ρ = π^Θ(ψ̂_π) / π^Θ_old(ψ̂_π) against the log-probability stored at
+  sampling time, and −min(ρ·A, clip(ρ, 1 ± ε)·A). Once a sample's ratio has left the trust
+  region in the direction its signal pushes, its gradient is zero, so one rollout can move the
+  task policy only so far, whatever the sign of the signal.
+
+The signal (``tlpg_signal``) is the critic's advantage by default; the reward r̃ (eq. 3) and
+the discounted return remain selectable. Small rollout helpers (discounted returns, next-step
+alignment) live here too.
 """
 
 from __future__ import annotations
@@ -48,9 +61,35 @@ def _need(x: Tensor | None, name: str, mode: str) -> Tensor:
     return x
 
 
-def tlpg_loss(log_prob: Tensor, signal: Tensor) -> Tensor:
-    """Eq. (3) as a batch mean: REINFORCE on the stored ψ̂_π, the signal a constant."""
-    return -(log_prob * signal.detach().to(log_prob.dtype)).mean()
+def tlpg_loss(log_prob: Tensor, signal: Tensor, mask: Tensor | None = None) -> Tensor:
+    """Eq. (3) as a batch mean: REINFORCE on the stored ψ̂_π, the signal a constant.
+
+    ``mask`` (bool ``[B]``) keeps the rows where a sample was drawn (task-level sampling); the
+    mean is over those rows, and an empty mask gives a zero that still has a graph."""
+    return _masked_mean(-(log_prob * signal.detach().to(log_prob.dtype)), mask)
+
+
+def clipped_tlpg_loss(log_prob: Tensor, old_log_prob: Tensor, signal: Tensor, clip: float,
+                      mask: Tensor | None = None) -> tuple[Tensor, dict[str, Tensor]]:
+    """PPO's clipped surrogate on the task policy: ``(loss, {"clipfrac", "approx_kl"})``.
+
+    ``old_log_prob`` is log π(ψ̂_π) when ψ̂_π was drawn (stored in the rollout); ``signal`` is
+    constant. The diagnostics are over the kept rows, without gradient."""
+    signal = signal.detach().to(log_prob.dtype)
+    log_ratio = log_prob - old_log_prob.detach().to(log_prob.dtype)
+    ratio = log_ratio.exp()
+    surrogate = torch.max(-signal * ratio, -signal * ratio.clamp(1.0 - clip, 1.0 + clip))
+    with torch.no_grad():
+        stats = {"clipfrac": _masked_mean(((ratio - 1.0).abs() > clip).to(ratio.dtype), mask),
+                 "approx_kl": _masked_mean((ratio - 1.0) - log_ratio, mask)}
+    return _masked_mean(surrogate, mask), stats
+
+
+def _masked_mean(x: Tensor, mask: Tensor | None) -> Tensor:
+    if mask is None:
+        return x.mean()
+    mask = mask.reshape(-1).to(x.dtype)
+    return (x * mask).sum() / mask.sum().clamp(min=1.0)
 
 
 def discounted_returns(rewards: Tensor, ends: Tensor, gamma: float,

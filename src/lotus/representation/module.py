@@ -12,7 +12,7 @@ from torch import Tensor, nn
 from lotus.representation.bisimulation import bisimulation_loss
 from lotus.representation.config import RepresentationConfig
 from lotus.representation.dynamics import LatentDynamics
-from lotus.representation.losses import tlpg_loss, tlpg_signal
+from lotus.representation.losses import clipped_tlpg_loss, tlpg_loss, tlpg_signal
 from lotus.representation.policy import TaskPolicy
 
 LOSS_NAMES = ("tlpg", "bisim", "dynamics")
@@ -27,7 +27,9 @@ class RepresentationBatch:
     ``psi_pi`` the stored sample, ``actions`` the environment actions (int64[B] or float[B, A]),
     ``rewards`` r̃_t, ``next_mean`` ψ̂_{t+1} (detached; stale rollout values are fine),
     ``ends`` 1/True where the episode ended at step t. ``returns``/``advantages``/``values``
-    feed the non-default TLPG signals.
+    feed the TLPG signals. ``old_log_prob`` is log π(ψ̂_π) stored when ψ̂_π was drawn (the
+    clipped update's denominator); ``draws`` (bool) marks the rows where a sample was drawn
+    (task-level sampling: the other rows reuse a held sample and carry no TLPG term).
     """
 
     mean: Tensor
@@ -39,6 +41,8 @@ class RepresentationBatch:
     returns: Tensor | None = None
     advantages: Tensor | None = None
     values: Tensor | None = None
+    old_log_prob: Tensor | None = None
+    draws: Tensor | None = None
 
 
 class TaskRepresentation(nn.Module):
@@ -84,13 +88,14 @@ class TaskRepresentation(nn.Module):
         return self.policy.mode(mean).detach()
 
     def embed_for_policy(self, mean: Tensor, psi_pi: Tensor | None = None) -> Tensor:
-        """What the RL heads see: the stored sample ``psi_pi`` (the mean if none is given).
+        """What the RL heads see: the stored sample ``psi_pi`` (the mean if none is given, or
+        when ``heads_input="mean"``).
 
         Detached unless the routing includes ``rl``. With ``rl`` the value is still exactly
         ``psi_pi`` (so PPO's ratio is 1 on its first pass), and the gradient reaches the encoder
         as through ψ̂_π = ψ̂ + fixed noise: d ψ̂_π / d ψ̂ = I.
         """
-        if psi_pi is None:
+        if psi_pi is None or self.config.heads_input == "mean":
             return mean if "rl" in self.routes else mean.detach()
         if "rl" in self.routes:
             return psi_pi.detach() + (mean - mean.detach())
@@ -98,11 +103,13 @@ class TaskRepresentation(nn.Module):
 
     # ------------------------------------------------------------------ learning
 
-    def losses(self, batch: RepresentationBatch,
-               generator: torch.Generator | None = None) -> dict[str, Tensor]:
+    def losses(self, batch: RepresentationBatch, generator: torch.Generator | None = None,
+               diagnostics: dict[str, Tensor] | None = None) -> dict[str, Tensor]:
         """``{"tlpg", "bisim", "dynamics"}`` scalars for one minibatch (unweighted).
 
-        ``generator`` drives the bisimulation pairing and its reparameterised samples.
+        ``generator`` drives the bisimulation pairing and its reparameterised samples. A
+        ``diagnostics`` dict receives the clipped update's ``tlpg_clipfrac`` and
+        ``tlpg_approx_kl`` (no gradient).
         """
         c, routes = self.config, self.routes
         psi_pi, actions, rewards = _data(batch.psi_pi), _data(batch.actions), _data(batch.rewards)
@@ -113,7 +120,18 @@ class TaskRepresentation(nn.Module):
             log_prob = self.policy.log_prob(batch.mean, psi_pi)
             signal = tlpg_signal(c.tlpg_signal, rewards=rewards, returns=_data(batch.returns),
                                  advantages=_data(batch.advantages), values=_data(batch.values))
-            out["tlpg"] = tlpg_loss(log_prob, signal)
+            draws = _data(batch.draws)
+            draws = None if draws is None else draws.reshape(-1).bool()
+            if c.tlpg_update == "clipped":
+                if batch.old_log_prob is None:
+                    raise ValueError("tlpg_update 'clipped' needs the stored log-probabilities "
+                                     "(RepresentationBatch.old_log_prob)")
+                out["tlpg"], ratio_stats = clipped_tlpg_loss(
+                    log_prob, _data(batch.old_log_prob), signal, c.tlpg_clip, draws)
+                if diagnostics is not None:
+                    diagnostics.update({f"tlpg_{k}": v for k, v in ratio_stats.items()})
+            else:
+                out["tlpg"] = tlpg_loss(log_prob, signal, draws)
 
         # Dynamics on (ψ̂_π,t, a_t) -> ψ̂_{t+1}: its input is the latent eq. (7) queries it with.
         out["dynamics"] = self.dynamics.nll(psi_pi, actions, _data(batch.next_mean), valid)

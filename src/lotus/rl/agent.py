@@ -126,8 +126,13 @@ class Agent(nn.Module):
     # overrides them to sample ψ̂_π ~ N(ψ̂, ϱ) in rollouts (and have the sample stored) and to feed
     # the stored sample to the heads in updates. Here the heads see the encoder output itself.
 
-    def rollout_embedding(self, mean: torch.Tensor) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-        """What the heads see in a rollout step, and per-step tensors to store with it."""
+    def rollout_embedding(self, mean: torch.Tensor, task_ids: np.ndarray, starts: np.ndarray
+                          ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """What the heads see in a rollout step, and per-step tensors to store with it.
+
+        ``task_ids [N]`` are the ids the heads are conditioned on and ``starts`` (bool ``[N]``)
+        marks the envs whose episode starts at this step: an add-on that holds one sample per
+        task segment (LOTUS's task-level sampling) redraws where either changed."""
         return mean, {}
 
     def update_embedding(self, mean: torch.Tensor, extras: dict[str, torch.Tensor]) -> torch.Tensor:

@@ -177,10 +177,13 @@ class PPO:
         # Each env's discounted return so far and γ^t of its next step (in checkpoints).
         self.discounted = np.zeros(self.num_envs)
         self.discount = np.ones(self.num_envs)
+        # Where the current observation is an episode's first (in checkpoints).
+        self.starts = np.ones(self.num_envs, dtype=bool)
 
     def reset(self, seed: int | None = None) -> None:
         self.obs, _ = self.env.reset(seed=seed)
         self.discounted[:], self.discount[:] = 0.0, 1.0  # every episode starts afresh
+        self.starts[:] = True
 
     # ------------------------------------------------------------------ rollout
 
@@ -203,7 +206,7 @@ class PPO:
             # several readings of a task, e.g. DeepLTL's paths); stored, so updates re-encode them.
             buf.hold(obs["task"])
             tasks = agent.select_tasks(obs["obs"], obs["task"], self.cache)
-            embedding, extras = agent.rollout_embedding(self.cache(tasks))
+            embedding, extras = agent.rollout_embedding(self.cache(tasks), tasks, self.starts)
             dist, value = agent.heads(agent.obs_tensor(obs["obs"]), embedding)
             action = dist.sample()
             log_prob = agent.log_prob(dist, action)
@@ -215,6 +218,8 @@ class PPO:
                 action_np = np.clip(action_np, agent.action_space.low, agent.action_space.high)
             obs, reward, terminated, truncated, info = env.step(action_np)
             done = terminated | truncated
+            # Auto-reset: a done env's next observation is its new episode's first.
+            self.starts = np.asarray(done, dtype=bool).copy()
             self.discounted += self.discount * reward
             self.discount *= cfg.gamma
             if cfg.timeout_as_terminal:

@@ -1,0 +1,24 @@
+# Issue 17's screen: the on-policy readings of TLPG, 300k frames, 2 seeds, avoidance (where the
+# unclipped TLPG ran away), everything else as in letterworld-1m.yaml. Arms are picked by their
+# TRAINING success (progress.csv), never by the evaluation splits.
+#   bash scripts/frozen_sweep.sh configs/sweeps/lotus-onpolicy-screen.yaml results/lotus-onpolicy/screen
+# Paper-literal (tlpg_update=reinforce, tlpg_signal=reward) and RGTN are the existing runs of
+# results/sweep-letterworld-1m (the same code path, bit for bit; see results/lotus-onpolicy).
+name: lotus-onpolicy-screen
+env: letterworld
+encoders: [lotus]
+task_types: [avoidance]
+seeds: [1, 2]
+frames: 300000
+base:
+  env: {options: {fixed_map: true, agent_centric: true}}
+  log: {tensorboard: false}
+  checkpoint_every: 10
+  representation: {tlpg_update: clipped, tlpg_signal: advantage}
+eval: {episodes: 100, seed: 0, splits: [iid, depth, conjuncts]}
+cpus_per_run: 1
+variants:
+  clip: {representation: {init_std: 0.1}}
+  clip_std002: {representation: {init_std: 0.02}}
+  segment: {representation: {init_std: 0.1, sample_every: segment}}
+  aux: {representation: {init_std: 0.1, encoder_grad: all, tlpg_weight: 0.1, bisim_weight: 0.1}}
