@@ -16,6 +16,7 @@ from lotus.representation import (
     TaskPolicy,
     TaskRepresentation,
     bisimulation_loss,
+    clipped_tlpg_loss,
     discounted_returns,
     next_step,
     tlpg_loss,
@@ -321,6 +322,102 @@ def test_tlpg_signal_modes():
         tlpg_signal("q-value", rewards=r)
     with pytest.raises(ValueError, match="returns"):
         tlpg_signal("return", rewards=r)
+
+
+# ----------------------------------------------------------------------------- clipped TLPG
+
+
+def test_clipped_tlpg_loss_matches_hand_values_and_gradients():
+    # Ratios 1, 2 and 1/2 with signals +1, +1, -1 and ε = 0.2, per row max(-A·ρ, -A·clip(ρ)):
+    # row 0: -1 (unclipped), row 1: max(-2, -1.2) = -1.2 (clipped: no gradient),
+    # row 2: max(0.5, 0.8) = 0.8 (clipped: no gradient). Mean -1.4 / 3.
+    log_prob = torch.tensor([0.0, math.log(2.0), math.log(0.5)], requires_grad=True)
+    old = torch.zeros(3)
+    signal = torch.tensor([1.0, 1.0, -1.0])
+    loss, stats = clipped_tlpg_loss(log_prob, old, signal, clip=0.2)
+    assert float(loss) == pytest.approx(-1.4 / 3)
+    loss.backward()
+    # d(-A·ρ)/d log π = -A·ρ on the unclipped row, over the batch of 3.
+    torch.testing.assert_close(log_prob.grad, torch.tensor([-1.0 / 3, 0.0, 0.0]))
+    assert float(stats["clipfrac"]) == pytest.approx(2 / 3)
+    # approx KL: mean of (ρ - 1) - log ρ = (0 + (1 - log 2) + (-0.5 + log 2)) / 3.
+    assert float(stats["approx_kl"]) == pytest.approx(0.5 / 3)
+    # Inside the trust region the surrogate's gradient is REINFORCE's: -A·ρ = -A at ρ = 1.
+    # A mask keeps rows 0 and 2 only: (-1 + 0.8) / 2.
+    masked, _ = clipped_tlpg_loss(log_prob.detach(), old, signal, 0.2,
+                                  mask=torch.tensor([True, False, True]))
+    assert float(masked) == pytest.approx(-0.1)
+    empty, _ = clipped_tlpg_loss(log_prob, old, signal, 0.2, mask=torch.zeros(3, dtype=bool))
+    assert float(empty) == 0.0 and empty.requires_grad
+
+
+def _negative_reward_epochs(update: str, steps: int = 400) -> tuple[float, float]:
+    """The defect of issue 17 in miniature: fixed samples ψ̂_π of 8 tasks, every reward and
+    advantage -1, ``steps`` Adam steps on the same batch (a PPO update's epochs, many times
+    over). Returns (largest move of a task's mean ψ̂ in L2, smallest ϱ)."""
+    torch.manual_seed(0)
+    g = gen(7)
+    rep = TaskRepresentation(D, A, True, RepresentationConfig(
+        encoder_grad="tlpg", bisim_weight=0.0, tlpg_weight=1.0, tlpg_update=update))
+    start = torch.randn(8, D, generator=g)
+    mean = nn.Parameter(start.clone())
+    psi_pi, old_logp = rep.sample(start, g)
+    batch = RepresentationBatch(
+        mean=mean, psi_pi=psi_pi, actions=torch.zeros(8, dtype=torch.long),
+        rewards=-torch.ones(8), next_mean=torch.zeros(8, D), ends=torch.zeros(8, dtype=bool),
+        advantages=-torch.ones(8), old_log_prob=old_logp)
+    opt = torch.optim.Adam([mean, *rep.policy.parameters()], lr=3e-3)
+    for _ in range(steps):
+        loss = rep.total(rep.losses(batch, g))
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    return float((mean - start).norm(dim=1).max().detach()), float(rep.policy.std.min().detach())
+
+
+def test_negative_rewards_on_fixed_samples_leave_the_mean_and_rho_bounded():
+    # The default (clipped on-policy) update: once a sample's ratio is below 1 - ε its gradient
+    # is zero, so the mean moves a fraction of ϱ·√D and ϱ stays near its initial 0.1.
+    moved, rho = _negative_reward_epochs("clipped")
+    assert moved < 0.5 and rho > 0.05
+    # Eq. (3) unclipped, the same data: the repulsion feeds on itself (the measured runaway).
+    moved_literal, rho_literal = _negative_reward_epochs("reinforce")
+    assert moved_literal > 10 * moved and rho_literal < 0.02
+
+
+def test_clipped_update_shrinks_rho_as_the_task_policy_improves():
+    # A task-level bandit: reward -‖ψ̂_π - target‖². Each round draws 256 samples from the
+    # current policy, stores their log-probabilities, and takes 4 epochs x 4 minibatches of
+    # the clipped update on the batch-baseline advantage, as PPO would.
+    torch.manual_seed(0)
+    g = gen(3)
+    target = torch.tensor([1.0, -0.5, 0.25, 0.0])
+    rep = TaskRepresentation(D, A, True, RepresentationConfig(
+        encoder_grad="tlpg", bisim_weight=0.0, tlpg_weight=1.0, init_std=0.3, max_std=1.0))
+    mean = nn.Parameter(torch.zeros(D))
+    opt = torch.optim.Adam([mean, *rep.policy.parameters()], lr=1e-2)
+    start_gap = float((mean - target).norm().detach())
+    stds = [float(rep.policy.std.mean())]
+    for _ in range(60):
+        with torch.no_grad():
+            psi, logp = rep.sample(mean.expand(256, D), g)
+            reward = -(psi - target).pow(2).sum(-1)
+        for _ in range(4):
+            order = torch.randperm(256, generator=g)
+            for idx in order.split(64):
+                batch = RepresentationBatch(
+                    mean=mean.expand(len(idx), D), psi_pi=psi[idx],
+                    actions=torch.zeros(len(idx), dtype=torch.long), rewards=reward[idx],
+                    next_mean=torch.zeros(len(idx), D), ends=torch.zeros(len(idx), dtype=bool),
+                    advantages=reward[idx] - reward.mean(), old_log_prob=logp[idx])
+                loss = rep.total(rep.losses(batch, g))
+                opt.zero_grad()
+                loss.backward()
+                opt.step()
+        stds.append(float(rep.policy.std.mean()))
+    assert float((mean - target).norm().detach()) < 0.2 * start_gap
+    assert stds[-1] < 0.5 * stds[0]  # ϱ shrinks as the policy improves ...
+    assert stds[-1] <= min(stds[:10])  # ... and did not just wander
 
 
 # ----------------------------------------------------------------------------- dynamics

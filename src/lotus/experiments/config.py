@@ -64,6 +64,7 @@ class RepresentationSection:
     sample_every: str | None = None  # step | segment
     heads_input: str | None = None  # sample | mean
     clip_groups: str | None = None  # apart | joint
+    encoder_lr_scale: float | None = None
     init_std: float | None = None
     min_std: float | None = None
     max_std: float | None = None

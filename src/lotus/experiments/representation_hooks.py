@@ -137,6 +137,7 @@ class RepresentationHooks:
     # ------------------------------------------------------------------ agent hooks
 
     def attach(self, agent: Agent) -> None:
+        self._agent = agent
         agent.representation = self.representation  # a submodule: optimiser, clip, state_dict
         agent.representation_hooks = self
         agent.rollout_embedding = self.rollout_embedding
@@ -211,6 +212,24 @@ class RepresentationHooks:
 
     # ------------------------------------------------------------------ PPO hooks
 
+    def param_groups(self, lr: float) -> list[dict[str, Any]] | None:
+        """Optimiser groups when the encoder and ϱ learn at their own rate
+        (``encoder_lr_scale`` ≠ 1), else ``None`` (one group, as a plain agent has).
+
+        Why: Adam moves every weight by about lr per step whatever the gradient's size, and at
+        PPO's lr of 3e-4 one update (32 steps) moves RGTN's ψ̂ by ~1.9 in L2 (‖ψ̂‖ ≈ 2.7),
+        against a task-policy scale ϱ = 0.1 per dimension: the clipped update's ratio is then
+        e^±100 and TLPG's trust region means nothing. A smaller rate keeps ψ̂'s moves within ϱ.
+        """
+        scale = self.representation.config.encoder_lr_scale
+        if scale == 1.0:
+            return None
+        agent = self._agent
+        own = encoder_params(agent, self.representation)
+        ids = {id(p) for p in own}
+        rest = [p for p in agent.parameters() if id(p) not in ids]
+        return [{"params": rest}, {"params": own, "lr": lr * scale}]
+
     def install(self, ppo: PPO) -> None:
         if ppo.agent.representation is not self.representation:
             raise ValueError("install: attach the representation to the agent before PPO(...)")
@@ -261,6 +280,11 @@ class RepresentationHooks:
         return stats
 
 
+def encoder_params(agent: Agent, rep: TaskRepresentation) -> list[nn.Parameter]:
+    """The task policy's parameters: the encoder (its mean ψ̂) and ϱ."""
+    return [*agent.encoder.parameters(), *rep.policy.parameters()]
+
+
 def clip_groups(agent: Agent, rep: TaskRepresentation) -> list[list[nn.Parameter]]:
     """Gradient-norm clip groups, the heads' first (so PPO's ``grad_norm`` stays theirs):
 
@@ -283,7 +307,7 @@ def clip_groups(agent: Agent, rep: TaskRepresentation) -> list[list[nn.Parameter
     rest = [p for p in params if id(p) not in dynamics]
     if "rl" in rep.routes and rep.config.clip_groups == "joint":
         return [rest, last]
-    own = {id(p) for p in (*agent.encoder.parameters(), *rep.policy.parameters())}
+    own = {id(p) for p in encoder_params(agent, rep)}
     return [[p for p in rest if id(p) not in own], [p for p in rest if id(p) in own], last]
 
 

@@ -266,8 +266,9 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> R
     env = make_env(cfg)
     spec = agent_spec(env)
     agent = build_agent(cfg, spec, device)
-    ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed)
     hooks = hooks_of(agent)
+    groups = hooks.param_groups(cfg.ppo.lr) if hooks is not None else None
+    ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed, param_groups=groups)
     if hooks is not None:  # LOTUS's add-on: batch and loss hooks, clip groups
         hooks.install(ppo)
     elapsed = 0.0

@@ -72,6 +72,7 @@ from lotus.representation.config import ROUTES, RepresentationConfig
 from lotus.representation.dynamics import LatentDynamics
 from lotus.representation.losses import (
     TLPG_SIGNALS,
+    clipped_tlpg_loss,
     discounted_returns,
     next_step,
     tlpg_loss,
@@ -99,6 +100,7 @@ __all__ = [
     "TaskPolicy",
     "TaskRepresentation",
     "bisimulation_loss",
+    "clipped_tlpg_loss",
     "discounted_returns",
     "next_step",
     "permutation_pairs",

@@ -74,6 +74,7 @@ class RepresentationConfig:
     sample_every: str = "step"  # step | segment
     heads_input: str = "sample"  # sample | mean
     clip_groups: str = "apart"  # apart | joint
+    encoder_lr_scale: float = 1.0
     init_std: float = 0.1
     min_std: float = 0.01
     max_std: float = 1.0
@@ -98,6 +99,9 @@ class RepresentationConfig:
         _choice("sample_every", self.sample_every, SAMPLE_EVERY)
         _choice("heads_input", self.heads_input, HEADS_INPUTS)
         _choice("clip_groups", self.clip_groups, CLIP_GROUPINGS)
+        if not self.encoder_lr_scale > 0.0:
+            raise ValueError("representation.encoder_lr_scale: must be > 0, got "
+                             f"{self.encoder_lr_scale}")
         if not 0.0 < self.tlpg_clip < 1.0:
             raise ValueError(f"representation.tlpg_clip: must be in (0, 1), got {self.tlpg_clip}")
         for name in ("tlpg_weight", "bisim_weight", "dynamics_weight"):

@@ -158,12 +158,15 @@ class PPO:
     """PPO for an ``Agent`` on a batched task environment (``reset``/``step`` over ``N`` envs,
     observations ``{"obs": [N, ...], "task": int64[N]}``, auto-reset, ``info["final_obs"]``)."""
 
-    def __init__(self, agent: Agent, env, cfg: PPOConfig, seed: int = 0) -> None:
+    def __init__(self, agent: Agent, env, cfg: PPOConfig, seed: int = 0,
+                 param_groups: list[dict] | None = None) -> None:
+        """``param_groups`` (torch's optimiser groups, e.g. an add-on's encoder at its own
+        learning rate) replace the single group of ``agent.parameters()`` at ``cfg.lr``."""
         self.agent, self.env, self.cfg = agent, env, cfg
         self.num_envs = int(env.num_envs)
         # fused: one kernel for all parameters (3x faster than the per-tensor loop on CPU).
-        self.optimizer = torch.optim.Adam(agent.parameters(), lr=cfg.lr, eps=cfg.adam_eps,
-                                          fused=True)
+        self.optimizer = torch.optim.Adam(param_groups or agent.parameters(), lr=cfg.lr,
+                                          eps=cfg.adam_eps, fused=True)
         self.cache = TaskEmbeddingCache(agent)
         self.extra_losses: list[LossHook] = []
         self.batch_hooks: list[Callable[[PPO, dict[str, torch.Tensor]], None]] = []

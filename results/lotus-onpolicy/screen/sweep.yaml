@@ -1,0 +1,46 @@
+name: lotus-onpolicy-screen
+env: letterworld
+encoders:
+- lotus
+task_types:
+- avoidance
+seeds:
+- 1
+- 2
+frames: 300000
+base:
+  env:
+    options:
+      fixed_map: true
+      agent_centric: true
+  log:
+    tensorboard: false
+  checkpoint_every: 10
+  representation:
+    tlpg_update: clipped
+    tlpg_signal: advantage
+eval:
+  episodes: 100
+  seed: 0
+  splits:
+  - iid
+  - depth
+  - conjuncts
+cpus_per_run: 1
+variants:
+  clip:
+    representation:
+      init_std: 0.1
+  clip_std002:
+    representation:
+      init_std: 0.02
+  segment:
+    representation:
+      init_std: 0.1
+      sample_every: segment
+  aux:
+    representation:
+      init_std: 0.1
+      encoder_grad: all
+      tlpg_weight: 0.1
+      bisim_weight: 0.1

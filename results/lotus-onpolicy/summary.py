@@ -1,0 +1,65 @@
+"""Training-side summary of LOTUS study runs: frames to 0.5 / 0.9 training success, the mean
+training success of the last ten logged updates, and the representation's scales (ϱ, ‖ψ̂‖, the
+TLPG gradient, the clipped update's ratio statistics) at the start and end of training.
+
+    python results/lotus-onpolicy/summary.py RUN_DIR_OR_RUNS_DIR [...] [--until FRAMES]
+
+Reads progress.csv only: never the evaluation splits (arms are chosen on training success).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from lotus.experiments.logger import read_csv
+
+COLUMNS = ("task_std_mean", "psi_norm", "tlpg_grad_norm", "tlpg_clipfrac", "tlpg_approx_kl",
+           "grad_norm", "grad_norm_1")
+
+
+def first_frames(rows: list[dict], key: str, level: float, window: int = 10) -> float:
+    """Frames at which the mean of ``key`` over ``window`` logged updates first reaches
+    ``level``."""
+    values = np.array([r.get(key, math.nan) for r in rows], dtype=float)
+    for end in range(window, len(values) + 1):
+        if np.nanmean(values[end - window:end]) >= level:
+            return float(rows[end - 1]["frames"])
+    return math.nan
+
+
+def summarise(run: Path, until: float | None) -> dict[str, float]:
+    rows = read_csv(run / "progress.csv")
+    if until is not None:
+        rows = [r for r in rows if r["frames"] <= until]
+    out = {"frames": rows[-1]["frames"],
+           "to_0.5": first_frames(rows, "success_rate", 0.5),
+           "to_0.9": first_frames(rows, "success_rate", 0.9),
+           "success_last10": float(np.mean([r["success_rate"] for r in rows[-10:]]))}
+    for key in COLUMNS:
+        if key in rows[0]:
+            out[f"{key}@0"] = rows[0][key]
+            out[f"{key}@end"] = float(np.mean([r[key] for r in rows[-10:]]))
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("paths", nargs="+", type=Path)
+    parser.add_argument("--until", type=float, default=None, help="only rows up to these frames")
+    args = parser.parse_args()
+    runs = []
+    for path in args.paths:
+        runs += [path] if (path / "progress.csv").exists() else sorted(
+            p.parent for p in path.glob("*/progress.csv"))
+    for run in runs:
+        s = summarise(run, args.until)
+        cells = "  ".join(f"{k}={v:.4g}" for k, v in s.items())
+        print(f"{run.name:38s} {cells}")
+
+
+if __name__ == "__main__":
+    main()
