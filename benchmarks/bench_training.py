@@ -38,8 +38,7 @@ def matmul_rate(threads: int, n: int = 2048, repeats: int = 5) -> float:
 def main(argv: list[str] | None = None) -> int:
     from lotus import encoders
     from lotus.experiments.config import resolve
-    from lotus.experiments.train import agent_spec, build_agent, make_env, seed_everything
-    from lotus.rl.ppo import PPO
+    from lotus.experiments.train import agent_spec, build_ppo, make_env, seed_everything
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--encoders", default="all", help="comma list (default: all available)")
@@ -63,8 +62,8 @@ def main(argv: list[str] | None = None) -> int:
         cfg = resolve(None, [f"encoder.name={name}", f"device={args.device}", *args.overrides])
         seed_everything(cfg.seed)
         env = make_env(cfg)
-        agent = build_agent(cfg, agent_spec(env), torch.device(args.device))
-        ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed)
+        # A LOTUS variant is timed with its losses, optimiser groups and clip groups installed.
+        ppo = build_ppo(cfg, env, agent_spec(env), torch.device(args.device))
         ppo.reset(seed=cfg.seed)
         runs[name] = ppo
     frames = cfg.env.num_envs * cfg.ppo.num_steps

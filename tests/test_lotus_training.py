@@ -22,7 +22,14 @@ from lotus.experiments.representation_hooks import (
     hooks_of,
     resolve_variant,
 )
-from lotus.experiments.train import agent_spec, build_agent, make_env, seed_everything, train
+from lotus.experiments.train import (
+    agent_spec,
+    build_agent,
+    build_ppo,
+    make_env,
+    seed_everything,
+    train,
+)
 from lotus.ltl import parse
 from lotus.representation import RepresentationBatch, RepresentationConfig
 from lotus.rl import PPO
@@ -64,11 +71,9 @@ def lotus_ppo(cfg):
     """The agent of ``cfg`` and its PPO, LOTUS's hooks installed and reset, as ``train`` does."""
     seed_everything(cfg.seed)
     env = make_env(cfg)
-    agent = build_agent(cfg, agent_spec(env), torch.device("cpu"))
-    ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed)
-    hooks_of(agent).install(ppo)
+    ppo = build_ppo(cfg, env, agent_spec(env), torch.device("cpu"))
     ppo.reset(seed=cfg.seed)
-    return agent, ppo
+    return ppo.agent, ppo
 
 
 @pytest.mark.parametrize("name", list(VARIANTS))
@@ -280,6 +285,127 @@ def test_first_minibatch_sees_the_stored_sample(tmp_path):
     assert ratios[0] < 1e-5
 
 
+# --------------------------------------------------------------------------- issue 17's readings
+
+
+def test_task_level_sampling_holds_a_sample_per_formula_segment(tmp_path):
+    # sample_every=segment: ψ̂_π is drawn where an env's episode starts or its formula changes
+    # (progression) and held otherwise; psi_draw marks the draws, and only those rows carry
+    # the TLPG term.
+    cfg = tiny(tmp_path / "s", "lotus", tasks="Eventually_1_2_1_2",
+               representation={"sample_every": "segment"})
+    _, ppo = lotus_ppo(cfg)
+    ppo.collect()
+    buf = ppo.buffer
+    psi, draw, tasks = buf.extras["psi_pi"], buf.extras["psi_draw"].astype(bool), buf.tasks
+    starts = np.concatenate([np.ones((1, buf.num_envs)), buf.ends[:-1]]).astype(bool)
+    changed = np.concatenate([np.ones((1, buf.num_envs), bool), tasks[1:] != tasks[:-1]])
+    assert np.array_equal(draw, starts | changed)
+    assert 0 < draw.sum() < draw.size  # some draws, some held steps
+    held = ~draw[1:]
+    assert np.array_equal(psi[1:][held], psi[:-1][held])  # held: the very same vector
+    assert not np.isclose(psi[1:][~held], psi[:-1][~held]).all(axis=-1).any()  # redrawn
+    # The TLPG term is over the draw rows only: zero out the held rows' advantages and
+    # nothing changes; zero out a draw row's and it does.
+    seen = []
+    hooks = hooks_of(ppo.agent)
+    ppo.extra_losses.append(lambda a, mb, out: seen.append(mb) or {})
+    ppo.cfg.epochs = 1
+    ppo.update()
+    mb = seen[0]
+    from lotus.representation import RepresentationBatch
+
+    def tlpg(advantages):
+        mean = ppo.agent.embed_tasks(mb.tasks).detach()
+        return float(hooks.representation.losses(RepresentationBatch(
+            mean, mb.extras["psi_pi"], mb.actions, mb.rewards, mb.extras["next_mean"],
+            mb.ends, advantages=advantages, old_log_prob=mb.extras["psi_logp"],
+            draws=mb.extras["psi_draw"]), torch.Generator().manual_seed(0))["tlpg"])
+
+    rows_drawn = mb.extras["psi_draw"].bool()
+    base = tlpg(mb.advantages)
+    assert tlpg(torch.where(rows_drawn, mb.advantages, 0.0)) == pytest.approx(base)
+    assert tlpg(torch.where(rows_drawn, 0.0, mb.advantages)) != pytest.approx(base)
+
+
+def test_resume_with_task_level_sampling_equals_the_uninterrupted_run(tmp_path):
+    # The held samples and their formulas are in the checkpoint (a segment spans updates).
+    rep = {"sample_every": "segment"}
+    full = train(tiny(tmp_path / "full", frames=6 * 64, representation=rep))
+    train(tiny(tmp_path / "cut", frames=6 * 64, representation=rep), stop_after=3)
+    saved = ckpt.load(tmp_path / "cut" / ckpt.CHECKPOINT)
+    assert saved["representation_state"]["psi"].shape == (4, full.agent.task_dim)
+    resumed = train(tiny(tmp_path / "cut", frames=6 * 64, representation=rep), resume=True)
+    assert_same_weights(full.agent.state_dict(), resumed.agent.state_dict())
+    assert rows(tmp_path / "full") == rows(tmp_path / "cut")
+    # Without the held samples the resumed run redraws them, and so differs: they matter.
+    train(tiny(tmp_path / "lost", frames=6 * 64, representation=rep), stop_after=3)
+    path = tmp_path / "lost" / ckpt.CHECKPOINT
+    state = ckpt.load(path)
+    ckpt.save(path, {k: v for k, v in state.items()
+                     if k not in ("format", "representation_state")})
+    train(tiny(tmp_path / "lost", frames=6 * 64, representation=rep), resume=True)
+    assert rows(tmp_path / "lost") != rows(tmp_path / "full")
+
+
+def test_auxiliary_reading_at_zero_weight_is_rgtn_bit_for_bit(tmp_path):
+    # The DBC reading: RL gradient on the encoder, TLPG and bisimulation as weighted auxiliary
+    # losses. With both weights 0, the heads on the mean and RGTN's clipping, the run IS RGTN's:
+    # the add-on draws from its own generators and is initialised from its own RNG stream.
+    rgtn = train(tiny(tmp_path / "rgtn", "rgtn", tasks="Until_1_3_1_2"))
+    aux = train(tiny(tmp_path / "aux", "lotus", tasks="Until_1_3_1_2", representation={
+        "encoder_grad": "all", "tlpg_weight": 0.0, "bisim_weight": 0.0, "heads_input": "mean",
+        "clip_groups": "joint"}))
+    mine = {k: v for k, v in aux.agent.state_dict().items() if not k.startswith("representation")}
+    assert_same_weights(rgtn.agent.state_dict(), mine)
+    ppo_columns = ("return", "success_rate", "policy_loss", "value_loss", "entropy", "grad_norm")
+    for a, b in zip(rows(tmp_path / "rgtn"), rows(tmp_path / "aux"), strict=True):
+        assert [a[c] for c in ppo_columns] == [b[c] for c in ppo_columns]
+    # The default grouping clips the heads apart, and then the runs part.
+    apart = train(tiny(tmp_path / "apart", "lotus", tasks="Until_1_3_1_2", representation={
+        "encoder_grad": "all", "tlpg_weight": 0.0, "bisim_weight": 0.0, "heads_input": "mean"}))
+    assert rows(tmp_path / "apart")[-1]["policy_loss"] != rows(tmp_path / "rgtn")[-1]["policy_loss"]
+    assert apart.updates == rgtn.updates
+
+
+def test_bisimulation_alone_is_a_runnable_variant(tmp_path):
+    run = train(tiny(tmp_path / "b", "bisim"))
+    rcfg = run.agent.representation.config
+    assert (rcfg.encoder_grad, rcfg.tlpg_weight) == ("all", 0.0)
+    header = (tmp_path / "b" / "progress.csv").read_text().splitlines()[0].split(",")
+    assert "rep_bisim" in header and "rep_tlpg" not in header
+    assert "tlpg_grad_norm" not in header  # TLPG does not act, so it has no gradient
+
+
+def test_encoder_lr_scale_gives_the_task_policy_its_own_rate(tmp_path):
+    cfg = tiny(tmp_path / "l", "lotus", representation={"encoder_lr_scale": 0.1})
+    agent, ppo = lotus_ppo(cfg)
+    groups = ppo.optimizer.param_groups
+    assert [g["lr"] for g in groups] == [pytest.approx(cfg.ppo.lr),
+                                         pytest.approx(0.1 * cfg.ppo.lr)]
+    own = {id(p) for p in (*agent.encoder.parameters(),
+                           *agent.representation.policy.parameters())}
+    assert {id(p) for p in groups[1]["params"]} == own
+    assert not own & {id(p) for p in groups[0]["params"]}
+    # And a run with it resumes bit for bit (the groups are rebuilt the same way).
+    rep = {"encoder_lr_scale": 0.1}
+    full = train(tiny(tmp_path / "full", frames=4 * 64, representation=rep))
+    train(tiny(tmp_path / "cut", frames=4 * 64, representation=rep), stop_after=2)
+    resumed = train(tiny(tmp_path / "cut", frames=4 * 64, representation=rep), resume=True)
+    assert_same_weights(full.agent.state_dict(), resumed.agent.state_dict())
+
+
+def test_tlpg_diagnostics_are_logged(tmp_path):
+    run = train(tiny(tmp_path / "d", "lotus"))
+    last = run.history[-1]
+    for column in ("psi_norm", "tlpg_grad_norm", "tlpg_clipfrac", "tlpg_approx_kl"):
+        assert math.isfinite(last[column]) and last[column] >= 0, column
+    # ‖ψ̂‖ is the encoder output's norm, measured as the heads' input would be.
+    assert 0.1 < last["psi_norm"] < 100
+    literal = train(tiny(tmp_path / "p", "lotus", representation={"tlpg_update": "reinforce"}))
+    assert "tlpg_clipfrac" not in literal.history[-1]  # no ratio: nothing clipped
+
+
 # --------------------------------------------------------------------------- determinism
 
 
@@ -390,7 +516,7 @@ def test_variant_names_and_representation_keys_resolve():
     (["encoder.name=rgtn", "representation.tlpg_weight=1"],
      "'representation.tlpg_weight': encoder 'rgtn' has no representation add-on"),
     (["encoder.name=none+lotus"], "'encoder.name'"),
-    (["encoder.name=rgtn+bisim"], "'encoder.name': unknown agent variant"),
+    (["encoder.name=rgtn+dbc"], "'encoder.name': unknown agent variant"),
     (["encoder.name=lotus", "agent.task_grad=none"], "'agent.task_grad'"),
     (["encoder.name=lotus", "ppo.gamma=1"], "'representation.gamma'"),
 ])

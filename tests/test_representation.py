@@ -351,6 +351,21 @@ def test_clipped_tlpg_loss_matches_hand_values_and_gradients():
     assert float(empty) == 0.0 and empty.requires_grad
 
 
+def test_dual_clip_bounds_the_negative_signal_rows():
+    # A negative signal and a ratio of 10: PPO's loss is |A|·ρ = 10 with gradient |A|·ρ = 10
+    # on log π; the dual clip (c = 3) caps it at c·|A| = 3 with no gradient. Ratio 2 stays
+    # under the cap (loss 2, gradient 2), and a positive signal is never touched.
+    log_prob = torch.tensor([math.log(10.0), math.log(2.0), math.log(10.0)], requires_grad=True)
+    signal = torch.tensor([-1.0, -1.0, 1.0])
+    loss, _ = clipped_tlpg_loss(log_prob, torch.zeros(3), signal, 0.2, dual_clip=3.0)
+    # Rows: min(10, 3) = 3; min(2, 3) = 2; max(-10, -1.2) = -1.2 (clipped).
+    assert float(loss) == pytest.approx((3.0 + 2.0 - 1.2) / 3)
+    loss.backward()
+    torch.testing.assert_close(log_prob.grad, torch.tensor([0.0, 2.0 / 3, 0.0]))
+    plain, _ = clipped_tlpg_loss(log_prob.detach(), torch.zeros(3), signal, 0.2)
+    assert float(plain) == pytest.approx((10.0 + 2.0 - 1.2) / 3)
+
+
 def _negative_reward_epochs(update: str, steps: int = 400) -> tuple[float, float]:
     """The defect of issue 17 in miniature: fixed samples ψ̂_π of 8 tasks, every reward and
     advantage -1, ``steps`` Adam steps on the same batch (a PPO update's epochs, many times
@@ -586,7 +601,9 @@ def test_variants_resolve():
     assert variant("lstm") == ("lstm", None)
     assert variant("mine+lotus", encoders=["mine"])[0] == "mine"
     assert "rgcn+lotus" in variants() and "none+lotus" not in variants()
-    for bad in ["", "rgtn+bisim", "rgnc+lotus", "none+lotus", "lotus+rgtn", "mine"]:
+    enc, cfg = variant("rgcn+bisim")  # the bisimulation term alone, on the RL gradient
+    assert enc == "rgcn" and (cfg.encoder_grad, cfg.tlpg_weight) == ("all", 0.0)
+    for bad in ["", "rgtn+dbc", "rgnc+lotus", "none+lotus", "lotus+rgtn", "mine"]:
         with pytest.raises(ValueError):
             variant(bad)
 

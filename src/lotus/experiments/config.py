@@ -61,6 +61,7 @@ class RepresentationSection:
     tlpg_signal: str | None = None  # advantage | reward | return
     tlpg_update: str | None = None  # clipped | reinforce
     tlpg_clip: float | None = None
+    tlpg_dual_clip: float | None = None
     sample_every: str | None = None  # step | segment
     heads_input: str | None = None  # sample | mean
     clip_groups: str | None = None  # apart | joint

@@ -158,6 +158,19 @@ def build_agent(cfg: Config, spec: dict[str, Any], device: torch.device) -> Agen
     return agent
 
 
+def build_ppo(cfg: Config, env: Any, spec: dict[str, Any], device: torch.device) -> PPO:
+    """The agent of ``cfg`` and its PPO on ``env``, with a representation add-on's optimiser
+    groups, batch and loss hooks and clip groups installed (what training, ``lotus cost`` and
+    the training benchmark all time)."""
+    agent = build_agent(cfg, spec, device)
+    hooks = hooks_of(agent)
+    groups = hooks.param_groups(cfg.ppo.lr) if hooks is not None else None
+    ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed, param_groups=groups)
+    if hooks is not None:
+        hooks.install(ppo)
+    return ppo
+
+
 def _generators(ppo: PPO) -> dict[str, torch.Generator]:
     """The run's own generators besides the global RNGs (minibatch shuffling is saved apart)."""
     hooks = hooks_of(ppo.agent)
@@ -265,12 +278,8 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> R
     seed_everything(cfg.seed)
     env = make_env(cfg)
     spec = agent_spec(env)
-    agent = build_agent(cfg, spec, device)
-    hooks = hooks_of(agent)
-    groups = hooks.param_groups(cfg.ppo.lr) if hooks is not None else None
-    ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed, param_groups=groups)
-    if hooks is not None:  # LOTUS's add-on: batch and loss hooks, clip groups
-        hooks.install(ppo)
+    ppo = build_ppo(cfg, env, spec, device)
+    agent, hooks = ppo.agent, hooks_of(ppo.agent)
     elapsed = 0.0
     if state is not None:
         restore(ppo, state)

@@ -71,6 +71,7 @@ class RepresentationConfig:
     tlpg_signal: str = "advantage"  # advantage | reward | return
     tlpg_update: str = "clipped"  # clipped | reinforce
     tlpg_clip: float = 0.2
+    tlpg_dual_clip: float = 3.0  # 0: off
     sample_every: str = "step"  # step | segment
     heads_input: str = "sample"  # sample | mean
     clip_groups: str = "apart"  # apart | joint
@@ -102,6 +103,9 @@ class RepresentationConfig:
         if not self.encoder_lr_scale > 0.0:
             raise ValueError("representation.encoder_lr_scale: must be > 0, got "
                              f"{self.encoder_lr_scale}")
+        if self.tlpg_dual_clip != 0.0 and not self.tlpg_dual_clip > 1.0:
+            raise ValueError("representation.tlpg_dual_clip: 0 (off) or > 1, got "
+                             f"{self.tlpg_dual_clip}")
         if not 0.0 < self.tlpg_clip < 1.0:
             raise ValueError(f"representation.tlpg_clip: must be in (0, 1), got {self.tlpg_clip}")
         for name in ("tlpg_weight", "bisim_weight", "dynamics_weight"):

@@ -70,15 +70,21 @@ def tlpg_loss(log_prob: Tensor, signal: Tensor, mask: Tensor | None = None) -> T
 
 
 def clipped_tlpg_loss(log_prob: Tensor, old_log_prob: Tensor, signal: Tensor, clip: float,
-                      mask: Tensor | None = None) -> tuple[Tensor, dict[str, Tensor]]:
+                      mask: Tensor | None = None, dual_clip: float | None = None
+                      ) -> tuple[Tensor, dict[str, Tensor]]:
     """PPO's clipped surrogate on the task policy: ``(loss, {"clipfrac", "approx_kl"})``.
 
     ``old_log_prob`` is log π(ψ̂_π) when ψ̂_π was drawn (stored in the rollout); ``signal`` is
-    constant. The diagnostics are over the kept rows, without gradient."""
+    constant. ``dual_clip`` (c > 1, Ye et al. 2020) also bounds the rows with a negative
+    signal at c·|A|: without it their loss is |A|·ρ, whose gradient grows with ρ without limit
+    (a ratio of e^10 is common here, since the encoder moves ψ̂ by many ϱ per update). The
+    diagnostics are over the kept rows, without gradient."""
     signal = signal.detach().to(log_prob.dtype)
     log_ratio = log_prob - old_log_prob.detach().to(log_prob.dtype)
     ratio = log_ratio.exp()
     surrogate = torch.max(-signal * ratio, -signal * ratio.clamp(1.0 - clip, 1.0 + clip))
+    if dual_clip is not None:
+        surrogate = torch.where(signal < 0, torch.min(surrogate, -dual_clip * signal), surrogate)
     with torch.no_grad():
         stats = {"clipfrac": _masked_mean(((ratio - 1.0).abs() > clip).to(ratio.dtype), mask),
                  "approx_kl": _masked_mean((ratio - 1.0) - log_ratio, mask)}

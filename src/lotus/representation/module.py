@@ -127,7 +127,8 @@ class TaskRepresentation(nn.Module):
                     raise ValueError("tlpg_update 'clipped' needs the stored log-probabilities "
                                      "(RepresentationBatch.old_log_prob)")
                 out["tlpg"], ratio_stats = clipped_tlpg_loss(
-                    log_prob, _data(batch.old_log_prob), signal, c.tlpg_clip, draws)
+                    log_prob, _data(batch.old_log_prob), signal, c.tlpg_clip, draws,
+                    dual_clip=c.tlpg_dual_clip or None)
                 if diagnostics is not None:
                     diagnostics.update({f"tlpg_{k}": v for k, v in ratio_stats.items()})
             else:

@@ -4,9 +4,11 @@ the representation add-on (or ``None``: a plain encoder trained by the RL loss).
     rgtn               -> ("rgtn", None)                      the RGTN baseline
     tlpg               -> ("rgtn", TLPG only, routing tlpg)
     lotus              -> ("rgtn", TLPG + bisim, routing tlpg+bisim)
+    bisim              -> ("rgtn", bisimulation only, on top of the RL gradient)
     <encoder>          -> (<encoder>, None)
     <encoder>+tlpg     -> (<encoder>, TLPG only)
     <encoder>+lotus    -> (<encoder>, TLPG + bisim)
+    <encoder>+bisim    -> (<encoder>, bisimulation only)
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ from lotus.representation.config import RepresentationConfig
 ADDONS: dict[str, Callable[[], RepresentationConfig]] = {
     "tlpg": lambda: RepresentationConfig(encoder_grad="tlpg", bisim_weight=0.0),
     "lotus": lambda: RepresentationConfig(encoder_grad="tlpg+bisim"),
+    # The bisimulation term alone, on top of the RL gradient (TLPG computed, never applied).
+    "bisim": lambda: RepresentationConfig(encoder_grad="all", tlpg_weight=0.0),
 }
 _DEFAULT_ENCODER = "rgtn"
 

@@ -79,12 +79,11 @@ def measure(job: dict[str, Any]) -> dict[str, Any]:
     from lotus.experiments.sweep import peak_rss_mb
     from lotus.experiments.train import (
         agent_spec,
-        build_agent,
+        build_ppo,
         configure_torch,
         make_env,
         seed_everything,
     )
-    from lotus.rl.ppo import PPO
 
     baseline = peak_rss_mb()
     row: dict[str, Any] = {k: job[k] for k in ("env", "task_type", "encoder", "device",
@@ -99,11 +98,9 @@ def measure(job: dict[str, Any]) -> dict[str, Any]:
             torch.cuda.reset_peak_memory_stats(device)
         seed_everything(cfg.seed)
         env = make_env(cfg)
-        agent = build_agent(cfg, agent_spec(env), device)
-        ppo = PPO(agent, env, cfg.ppo, seed=cfg.seed)
-        hooks = hooks_of(agent)
-        if hooks is not None:  # LOTUS's add-on: its losses are part of the update's cost
-            hooks.install(ppo)
+        # With LOTUS's add-on installed: its losses are part of the update's cost.
+        ppo = build_ppo(cfg, env, agent_spec(env), device)
+        hooks = hooks_of(ppo.agent)
         ppo.reset(seed=cfg.seed)
         times = []
         for i in range(job["warmup"] + job["updates"]):
