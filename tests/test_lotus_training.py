@@ -62,7 +62,9 @@ VARIANTS = {
     "rgtn": ("rgtn", {}),
     "tlpg": ("tlpg", {}),
     "lotus": ("lotus", {}),
-    "lotus-all": ("lotus", {"encoder_grad": "all"}),
+    "lotus-apart": ("lotus", {"clip_groups": "apart"}),
+    "lotus_onpolicy": ("lotus_onpolicy", {}),
+    "lotus_paper": ("lotus_paper", {}),
     "rgcn+lotus": ("rgcn+lotus", {}),
 }
 
@@ -103,9 +105,12 @@ def test_each_variant_trains_and_logs_its_losses(tmp_path, name):
     # Only routed terms are in the loss: TLPG everywhere; bisimulation in the lotus family only.
     assert "rep_tlpg" in header
     assert ("rep_bisim" in header) == (name != "tlpg")
-    # Clip groups: heads | encoder + ϱ | dynamics, whatever the route (clip_groups="apart").
-    assert "grad_norm_1" in header and "grad_norm_2" in header
-    assert rcfg.encoder_grad == {"tlpg": "tlpg", "lotus-all": "all"}.get(name, "tlpg+bisim")
+    # Clip groups: heads | encoder + ϱ | dynamics apart (the default grouping, and always when
+    # the RL loss does not reach the encoder); heads + encoder | dynamics for the lotus default.
+    assert "grad_norm_1" in header
+    assert ("grad_norm_2" in header) == (rcfg.clip_groups == "apart" or "rl" not in rcfg.routes)
+    assert rcfg.encoder_grad == ("tlpg+bisim" if name.startswith("lotus_") else "all")
+    assert rcfg.tlpg_update == ("reinforce" if name == "lotus_paper" else "clipped")
     assert type(run.agent.encoder).__name__ == ("RGCN" if name == "rgcn+lotus" else "RGTN")
 
 
@@ -117,7 +122,7 @@ def test_cli_trains_a_variant_with_representation_overrides(tmp_path, capsys):
                        "representation.tlpg_signal=advantage", "representation.init_std=0.2"]
                       ) == 0
     rcfg = lotus.api.load(out).agent.representation.config
-    assert (rcfg.tlpg_signal, rcfg.init_std, rcfg.encoder_grad) == ("advantage", 0.2, "tlpg")
+    assert (rcfg.tlpg_signal, rcfg.init_std, rcfg.encoder_grad) == ("advantage", 0.2, "all")
     assert rcfg.bisim_weight == 0.0  # the tlpg variant's value, kept
     assert rows(out)[-1]["tlpg_loss"] not in ("", "0")  # the advantage is (almost) never 0
 
@@ -260,9 +265,11 @@ def test_lotus_default_does_not_collapse_the_task_embeddings(tmp_path):
     # 0.05 and 0.35). The batch scale still pulls most tasks together over a longer run
     # (collapse-fix.md); this guards the whole-space collapse only.
     updates, ppo = 9, {"epochs": 4}
-    before, after = _task_spread_along_training(tiny(tmp_path / "d", "lotus", ppo=ppo), updates)
+    before, after = _task_spread_along_training(tiny(tmp_path / "d", "lotus_onpolicy", ppo=ppo),
+                                                updates)
     assert after > 0.3 * before, (before, after)
-    old = tiny(tmp_path / "a", "lotus", ppo=ppo, representation={"bisim_scale": "absolute"})
+    old = tiny(tmp_path / "a", "lotus_onpolicy", ppo=ppo,
+               representation={"bisim_scale": "absolute"})
     before_old, after_old = _task_spread_along_training(old, updates)
     assert before_old == pytest.approx(before)  # same start: the setting is the only difference
     assert after_old < 0.2 * before_old, (before_old, after_old)
@@ -277,7 +284,8 @@ def test_first_minibatch_sees_the_stored_sample(tmp_path):
     psi = torch.as_tensor(ppo.buffer.extras["psi_pi"][0])
     mean = agent.embed_tasks(ppo.buffer.tasks[0]).detach()
     noise = (psi - mean).std().item()
-    assert 0.05 < noise < 0.2
+    init = agent.representation.config.init_std  # 0.02 for the lotus default
+    assert 0.5 * init < noise < 2 * init
     ratios = []
     ppo.extra_losses.append(lambda a, mb, out: ratios.append(
         (a.log_prob(out.dist, mb.actions) - mb.log_probs).abs().max().item()) or {})
@@ -363,7 +371,8 @@ def test_auxiliary_reading_at_zero_weight_is_rgtn_bit_for_bit(tmp_path):
         assert [a[c] for c in ppo_columns] == [b[c] for c in ppo_columns]
     # The default grouping clips the heads apart, and then the runs part.
     apart = train(tiny(tmp_path / "apart", "lotus", tasks="Until_1_3_1_2", representation={
-        "encoder_grad": "all", "tlpg_weight": 0.0, "bisim_weight": 0.0, "heads_input": "mean"}))
+        "encoder_grad": "all", "tlpg_weight": 0.0, "bisim_weight": 0.0, "heads_input": "mean",
+        "clip_groups": "apart"}))
     assert rows(tmp_path / "apart")[-1]["policy_loss"] != rows(tmp_path / "rgtn")[-1]["policy_loss"]
     assert apart.updates == rgtn.updates
 
@@ -497,7 +506,7 @@ def test_variant_names_and_representation_keys_resolve():
     cfg = resolve(overrides=["encoder.name=gat+lotus", "representation.bisim_weight=0.25",
                              "representation.dynamics_hidden=[32,32]", "ppo.gamma=0.9"])
     encoder, rcfg = resolve_variant(cfg)
-    assert encoder == "gat" and rcfg.encoder_grad == "tlpg+bisim"
+    assert encoder == "gat" and rcfg.encoder_grad == "all" and rcfg.clip_groups == "joint"
     assert (rcfg.bisim_weight, rcfg.dynamics_hidden, rcfg.gamma) == (0.25, [32, 32], 0.9)
     cfg = resolve(overrides=["encoder.name=lotus", "representation.gamma=0.5"])
     assert resolve_variant(cfg)[1].gamma == 0.5

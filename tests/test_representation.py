@@ -591,13 +591,18 @@ def test_determinism_with_fixed_generator():
 def test_variants_resolve():
     assert variant("rgtn") == ("rgtn", None)
     enc, cfg = variant("tlpg")
-    assert enc == "rgtn" and cfg.encoder_grad == "tlpg" and cfg.bisim_weight == 0.0
-    enc, cfg = variant("lotus")
-    assert enc == "rgtn" and cfg.encoder_grad == "tlpg+bisim" and cfg.bisim_weight > 0
-    enc, cfg = variant("rgcn+lotus")
-    assert enc == "rgcn" and cfg.encoder_grad == "tlpg+bisim"
+    assert enc == "rgtn" and cfg.tlpg_weight > 0 and cfg.bisim_weight == 0.0
+    enc, cfg = variant("lotus")  # issue 17's default: RL gradient + small TLPG and bisimulation
+    assert enc == "rgtn" and cfg.encoder_grad == "all" and cfg.clip_groups == "joint"
+    assert (cfg.tlpg_weight, cfg.bisim_weight, cfg.init_std) == (0.01, 0.01, 0.02)
+    assert cfg.tlpg_update == "clipped" and cfg.tlpg_signal == "advantage"
+    enc, cfg = variant("rgcn+lotus_onpolicy")  # TLPG + bisimulation alone train the encoder
+    assert enc == "rgcn" and cfg.encoder_grad == "tlpg+bisim" and cfg.tlpg_update == "clipped"
+    enc, cfg = variant("lotus_paper")  # eq. (3) as written
+    assert (cfg.encoder_grad, cfg.tlpg_update, cfg.tlpg_signal) == ("tlpg+bisim", "reinforce",
+                                                                   "reward")
     enc, cfg = variant("GAT+tlpg")
-    assert enc == "gat" and cfg.encoder_grad == "tlpg"
+    assert enc == "gat" and cfg.bisim_weight == 0.0
     assert variant("lstm") == ("lstm", None)
     assert variant("mine+lotus", encoders=["mine"])[0] == "mine"
     assert "rgcn+lotus" in variants() and "none+lotus" not in variants()

@@ -1,11 +1,21 @@
 """``RepresentationConfig``: every knob of the LOTUS add-on, validated on construction.
 
-The defaults are reasoned choices, checked by a one-seed screen on partially-ordered LetterWorld
-tasks (docs/results.md §2, results/lotus-study/sensitivity): every key moved down and up from its
-default (weights, ϱ's initial value, pairing, dynamics size, R̃ signal) stayed within the default's
-own seed-to-seed spread, so none was changed:
+The field defaults are the on-policy reading of LOTUS as published (TLPG and bisimulation alone
+train the encoder: the ``lotus_onpolicy`` variant); the ``lotus`` variant overrides a few of them
+with the measured default (``lotus.representation.variants.LOTUS_DEFAULT``). The weights, pairing,
+dynamics size and signal were checked by a one-seed screen on partially-ordered LetterWorld tasks
+(docs/results.md §2, results/lotus-study/sensitivity), the update form and sampling by issue 17's
+study (results/lotus-onpolicy):
 
 - ``encoder_grad="tlpg+bisim"``: LOTUS as published; the RL loss does not reach the encoder.
+- ``tlpg_update="clipped"``, ``tlpg_clip=0.2``, ``tlpg_dual_clip=3.0``: PPO's surrogate on the
+  task policy against the log-probability stored at sampling (``reinforce``: eq. 3 unclipped,
+  which ran away on negative rewards); the dual clip caps the negative-signal rows at 3|A|.
+- ``tlpg_signal="advantage"``: the critic's GAE advantage (``reward`` is eq. 3's r̃).
+- ``sample_every="step"``: a fresh ψ̂_π per env step; ``segment`` holds one per task segment.
+- ``heads_input="sample"``: the heads act on ψ̂_π (TLPG needs its samples to be acted on).
+- ``clip_groups="apart"``: heads clipped apart from the encoder and ϱ; ``joint`` is RGTN's.
+- ``encoder_lr_scale=1.0``: the encoder's and ϱ's learning rate relative to the RL algorithm's.
 - ``tlpg_weight=0.1``: the TLPG gradient on the mean is r̃·ε/ϱ per dimension, i.e. ~10× r̃ at
   ϱ = 0.1, so it is scaled down to the size of a PPO policy-loss gradient.
 - ``bisim_weight=0.5``: DBC's ``bisim_coef``.

@@ -1,14 +1,22 @@
 """Named agent variants, so an experiment says ``lotus`` or ``rgcn+tlpg`` and gets the encoder and
 the representation add-on (or ``None``: a plain encoder trained by the RL loss).
 
-    rgtn               -> ("rgtn", None)                      the RGTN baseline
-    tlpg               -> ("rgtn", TLPG only, routing tlpg)
-    lotus              -> ("rgtn", TLPG + bisim, routing tlpg+bisim)
-    bisim              -> ("rgtn", bisimulation only, on top of the RL gradient)
+    rgtn               -> ("rgtn", None)                 the RGTN baseline
+    lotus              -> ("rgtn", LOTUS_DEFAULT)        the measured default (below)
+    tlpg               -> ("rgtn", LOTUS_DEFAULT without the bisimulation term)
+    bisim              -> ("rgtn", LOTUS_DEFAULT without the TLPG term)
+    lotus_onpolicy     -> ("rgtn", TLPG + bisim alone train the encoder, clipped on-policy TLPG)
+    lotus_paper        -> ("rgtn", eq. 3 as written: unclipped, r̃ as the signal, TLPG + bisim)
     <encoder>          -> (<encoder>, None)
-    <encoder>+tlpg     -> (<encoder>, TLPG only)
-    <encoder>+lotus    -> (<encoder>, TLPG + bisim)
-    <encoder>+bisim    -> (<encoder>, bisimulation only)
+    <encoder>+<addon>  -> (<encoder>, that add-on)
+
+``LOTUS_DEFAULT`` is the best arm of issue 17's study that still uses TLPG and the bisimulation
+loss (docs/results.md §2): the encoder keeps the RL gradient (DBC's reading: the representation
+losses are auxiliary), TLPG (clipped, on the advantage) and the bisimulation term weigh 0.01 each,
+ϱ starts at 0.02, and heads and encoder are clipped together as RGTN's are. With both weights at 0
+and the heads on the mean it is RGTN bit for bit. The readings in which TLPG and bisimulation
+alone train the encoder (``lotus_onpolicy``, ``lotus_paper``) learned no more than a task-blind
+agent on avoidance tasks in the screen.
 """
 
 from __future__ import annotations
@@ -17,11 +25,16 @@ from collections.abc import Callable, Collection
 
 from lotus.representation.config import RepresentationConfig
 
+LOTUS_DEFAULT = RepresentationConfig(encoder_grad="all", tlpg_weight=0.01, bisim_weight=0.01,
+                                     init_std=0.02, clip_groups="joint")
+
 ADDONS: dict[str, Callable[[], RepresentationConfig]] = {
-    "tlpg": lambda: RepresentationConfig(encoder_grad="tlpg", bisim_weight=0.0),
-    "lotus": lambda: RepresentationConfig(encoder_grad="tlpg+bisim"),
-    # The bisimulation term alone, on top of the RL gradient (TLPG computed, never applied).
-    "bisim": lambda: RepresentationConfig(encoder_grad="all", tlpg_weight=0.0),
+    "lotus": lambda: LOTUS_DEFAULT.replace(),
+    "tlpg": lambda: LOTUS_DEFAULT.replace(bisim_weight=0.0),
+    "bisim": lambda: LOTUS_DEFAULT.replace(tlpg_weight=0.0),
+    "lotus_onpolicy": lambda: RepresentationConfig(encoder_grad="tlpg+bisim"),
+    "lotus_paper": lambda: RepresentationConfig(encoder_grad="tlpg+bisim", tlpg_update="reinforce",
+                                                tlpg_signal="reward", tlpg_dual_clip=0.0),
 }
 _DEFAULT_ENCODER = "rgtn"
 
