@@ -541,10 +541,29 @@ def test_resolved_config_round_trips_through_the_run_folder(tmp_path):
 
     saved = yaml.safe_load((tmp_path / "r" / "config.yaml").read_text())
     assert saved["representation"]["pairs"] == "all"
-    assert saved["representation"]["tlpg_weight"] is None  # the variant's value
+    # Every setting is recorded, the variant's own values too: the folder says what ran even
+    # if the variant's defaults change later.
+    assert saved["representation"]["tlpg_weight"] == run.agent.representation.config.tlpg_weight
+    assert all(v is not None for k, v in saved["representation"].items() if k != "mean_squash")
+    assert saved["representation"]["tlpg_update"] == "clipped"
     loaded = lotus.api.load(tmp_path / "r")
     assert loaded.agent.representation.config == run.agent.representation.config
     assert loaded.agent.representation.config.sample_at_eval
+
+
+def test_resume_refuses_a_run_that_did_not_record_its_add_on_settings(tmp_path):
+    # Runs from before issue 17 saved the representation overrides only; what `lotus` meant
+    # then is not what it means now, so continuing such a run would change its algorithm.
+    train(tiny(tmp_path / "old", frames=3 * 64), stop_after=1)
+    path = tmp_path / "old" / ckpt.CHECKPOINT
+    state = ckpt.load(path)
+    state["config"]["representation"] = {k: None for k in state["config"]["representation"]}
+    ckpt.save(path, {k: v for k, v in state.items() if k != "format"})
+    with pytest.raises(ConfigError, match="before runs recorded their LOTUS add-on settings"):
+        train(tiny(tmp_path / "old", frames=3 * 64), resume=True)
+    # A plain encoder's run has no add-on to record and resumes as before.
+    train(tiny(tmp_path / "plain", "rgtn", frames=3 * 64), stop_after=1)
+    assert train(tiny(tmp_path / "plain", "rgtn", frames=3 * 64), resume=True).updates == 3
 
 
 def test_tanh_mean_squash_bounds_what_every_lotus_loss_and_head_sees(tmp_path):

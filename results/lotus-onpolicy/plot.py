@@ -26,7 +26,7 @@ PANELS = (
     ("task_std_mean", "ϱ (mean over dimensions)", "log"),
     ("psi_norm", "‖ψ̂‖₂ (encoder output, batch mean)", "linear"),
     ("tlpg_grad_norm", "‖∂(w·J_TLPG)/∂ψ̂‖ per minibatch", "log"),
-    ("grad_norm_1", "encoder + ϱ gradient norm (before clipping)", "log"),
+    ("grad_norm_1", "encoder + ϱ gradient norm, where clipped apart (before clipping)", "log"),
     ("tlpg_approx_kl", "task-policy KL per update (approx.)", "log"),
 )
 
@@ -37,10 +37,20 @@ def smooth(values: np.ndarray, window: int = 10) -> np.ndarray:
     return np.convolve(padded, kernel, mode="valid")
 
 
+def encoder_clipped_apart(run: Path) -> bool:
+    """Whether the run's ``grad_norm_1`` is the encoder + ϱ group: with three clip groups
+    (heads | encoder + ϱ | dynamics) it is; with two (heads + encoder | dynamics: RGTN's joint
+    clipping) it is the dynamics model's."""
+    header = (run / "progress.csv").read_text().split("\n", 1)[0].split(",")
+    return "grad_norm_2" in header
+
+
 def curves(pattern: str, column: str, until: float | None) -> tuple[np.ndarray, np.ndarray]:
     """Frames and a [seeds, points] array of ``column`` (smoothed), cut to the shortest run."""
     series = []
     for run in sorted(glob.glob(pattern)):
+        if column == "grad_norm_1" and not encoder_clipped_apart(Path(run)):
+            continue
         rows = read_csv(Path(run) / "progress.csv")
         rows = [r for r in rows if until is None or r["frames"] <= until]
         if not rows or column not in rows[0]:

@@ -50,15 +50,45 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("paths", nargs="+", type=Path)
     parser.add_argument("--until", type=float, default=None, help="only rows up to these frames")
+    parser.add_argument("--markdown", action="store_true", help="one table row per arm")
     args = parser.parse_args()
     runs = []
     for path in args.paths:
         runs += [path] if (path / "progress.csv").exists() else sorted(
             p.parent for p in path.glob("*/progress.csv"))
+    if args.markdown:
+        print(markdown(runs, args.until))
+        return
     for run in runs:
         s = summarise(run, args.until)
         cells = "  ".join(f"{k}={v:.4g}" for k, v in s.items())
         print(f"{run.name:38s} {cells}")
+
+
+def markdown(runs: list[Path], until: float | None) -> str:
+    """One row per arm (run name less its ``-sN``): per-seed final training success, then the
+    seeds' means of the scales at the end of training."""
+    arms: dict[str, list[dict[str, float]]] = {}
+    for run in runs:
+        # Named by sweep folder too: round one's and round two's "aux" are different arms.
+        arm = f"{run.parent.parent.name}/{run.name.rsplit('-s', 1)[0]}"
+        arms.setdefault(arm, []).append(summarise(run, until))
+    head = ("| arm | frames | training success, last 10 updates (per seed) | to 0.5 | ϱ end "
+            "| ‖ψ̂‖ end | KL/update end | clip frac end | enc. grad end |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+
+    def mean(rows: list[dict[str, float]], key: str) -> str:
+        values = [r[key] for r in rows if key in r and math.isfinite(r[key])]
+        return f"{np.mean(values):.3g}" if values else "—"
+
+    for arm, rows in arms.items():
+        seeds = " / ".join(f"{r['success_last10']:.3f}" for r in rows)
+        lines.append(f"| {arm} | {rows[0]['frames']:,.0f} | {seeds} (mean "
+                     f"{np.mean([r['success_last10'] for r in rows]):.3f}) | "
+                     f"{mean(rows, 'to_0.5')} | {mean(rows, 'task_std_mean@end')} | "
+                     f"{mean(rows, 'psi_norm@end')} | {mean(rows, 'tlpg_approx_kl@end')} | "
+                     f"{mean(rows, 'tlpg_clipfrac@end')} | {mean(rows, 'grad_norm_1@end')} |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -228,9 +228,34 @@ def restore(ppo: PPO, state: dict[str, Any]) -> None:
     ckpt.set_rng_state(state["rng"], _generators(ppo))
 
 
+def record_representation(cfg: Config) -> Config:
+    """Fill ``cfg.representation`` with every setting of the variant's add-on (its defaults
+    under the given overrides), so the run folder says what ran even if a variant's defaults
+    change later (``lotus`` changed in issue 17). A plain encoder's section stays empty."""
+    _, rcfg = resolve_variant(cfg)
+    if rcfg is not None:
+        for key, value in rcfg.to_dict().items():
+            # The config reader takes "none" for null (mean_squash=none), so it is stored so.
+            is_none = isinstance(value, str) and value.lower() == "none"
+            setattr(cfg.representation, key, None if is_none else value)
+    return cfg
+
+
+def _check_recorded(saved: Config, path: Path) -> None:
+    """A saved run with an add-on must have recorded all of its settings (runs started before
+    issue 17 stored overrides only, and what the variant meant then is not known)."""
+    # tlpg_update came with the recording, so a run that recorded its settings has it set.
+    if resolve_variant(saved)[1] is not None and saved.representation.tlpg_update is None:
+        raise ConfigError(
+            f"--resume: {path} was started before runs recorded their LOTUS add-on settings "
+            "(config key 'representation.tlpg_update' is unset), and the "
+            f"{saved.encoder.name!r} variant's defaults have changed since; resuming would "
+            "continue it under other settings. Start a new run (another --out).")
+
+
 def _check_resume_config(saved: Config, given: Config) -> Config:
     """Use the saved config; only keys that do not change learning may differ."""
-    a, b = saved.to_dict(), given.to_dict()
+    a, b = saved.to_dict(), record_representation(given).to_dict()
     changed = [k for k in a if a[k] != b[k] and k not in RESUMABLE_CHANGES]
     if changed:
         raise ConfigError(f"--resume: config key {changed[0]!r} differs from the saved run "
@@ -267,10 +292,14 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> R
     state = None
     if resume and checkpoint_path.exists():
         state = ckpt.load(checkpoint_path)
-        cfg = _check_resume_config(Config.from_dict(state["config"]), cfg)
+        saved = Config.from_dict(state["config"])
+        _check_recorded(saved, checkpoint_path)
+        cfg = _check_resume_config(saved, cfg)
     elif checkpoint_path.exists():
         raise ConfigError(f"{run_dir} already holds a run; pass --resume to continue it or choose "
                           "another --out")
+    else:
+        cfg = record_representation(cfg)
     run_dir.mkdir(parents=True, exist_ok=True)
     save(cfg, run_dir / "config.yaml")
 
