@@ -9,22 +9,29 @@ it in as the integration plan of ``lotus.representation`` says:
 - ``attach(agent)`` (in ``build_agent``, before ``PPO(...)`` builds its optimiser): the
   ``TaskRepresentation`` becomes ``agent.representation`` (so ϱ and P̂ are in the optimiser, the
   clipping and the checkpoint's ``model``), and the agent's embedding hooks are replaced: rollouts
-  sample ψ̂_π ~ N(ψ̂, ϱ) and store it (``psi_pi``, ``psi_logp``), updates feed the stored ψ̂_π to
-  the heads (detached unless the routing has ``rl``), and acting outside training uses the mean
-  ψ̂ (a sample with ``representation.sample_at_eval``, drawn from torch's global RNG, which
+  sample ψ̂_π ~ N(ψ̂, ϱ) per step or per task segment (``sample_every``) and store it with its
+  log-probability (``psi_pi``, ``psi_logp``: the clipped TLPG update's denominator; ``psi_draw``
+  under task-level sampling), updates feed the stored ψ̂_π to the heads (detached unless the
+  routing has ``rl``; the mean under ``heads_input=mean``), and acting outside training uses
+  the mean ψ̂ (a sample with ``representation.sample_at_eval``, drawn from torch's global RNG, which
   ``evaluate`` seeds). In training mode ``eval_embedding`` (PPO's value bootstrap) is the mean.
+- ``param_groups(lr)`` (before ``PPO(...)``, which takes them): the encoder and ϱ at their own
+  rate when ``encoder_lr_scale`` ≠ 1.
 - ``install(ppo)``: the batch hook (the dynamics target ψ̂_{t+1} from the rollout's cached
   encodings), the loss hook (the weighted, routed TLPG / bisimulation / dynamics terms, named
-  ``rep_tlpg`` ...), and the clip groups: when the RL loss does not reach the encoder, the encoder
-  and ϱ are clipped apart from the heads, and the latent dynamics model always alone (PPO logs
+  ``rep_tlpg`` ...), and the clip groups: the encoder and ϱ apart from the heads unless
+  ``clip_groups=joint`` (with the RL route), and the latent dynamics model always alone (PPO logs
   ``grad_norm`` for the first group, ``grad_norm_1``, ``grad_norm_2`` for the next; see
-  ``clip_groups``).
+  ``clip_groups``). ``lotus.experiments.train.build_ppo`` does both.
 - Two CPU ``torch.Generator``s, seeded from the run's seed: ``rollout`` (ψ̂_π samples) and
   ``loss`` (bisimulation pairs and reparameterised samples). ``generators()`` names them for the
   checkpoint's RNG state, so a resumed run is bit-identical.
 - ``pop_stats()`` after each update: the unweighted losses of the update's minibatches
   (``tlpg_loss``, ``bisim_loss``, ``dynamics_loss``, means; logged for every routing, also for
-  the terms that do not train the encoder) and ϱ (``task_std_mean/min/max``).
+  the terms that do not train the encoder), ϱ (``task_std_mean/min/max``), ‖ψ̂‖
+  (``psi_norm``), the weighted TLPG term's gradient on ψ̂ (``tlpg_grad_norm``), and the clipped
+  update's ``tlpg_clipfrac`` / ``tlpg_approx_kl``.
+- ``state_dict()`` / ``load_state_dict()``: the held task-level samples, for checkpoints.
 """
 
 from __future__ import annotations

@@ -29,8 +29,11 @@ PPO's hooks: ``Agent.rollout_embedding / update_embedding / eval_embedding``, ``
        update_embedding(mean, extras): return rep.embed_for_policy(mean, extras["psi_pi"])
        eval_embedding(mean):           return rep.eval_embedding(mean)
 
-   The heads see the stored ψ̂_π, detached unless the routing has ``rl``. ``psi_logp`` is for
-   logging only: eq. (3) recomputes log π under the current encoder and ϱ.
+   The heads see the stored ψ̂_π, detached unless the routing has ``rl``. ``psi_logp`` is the
+   clipped update's denominator π_old(ψ̂_π); the loss recomputes log π under the current encoder
+   and ϱ for the ratio. (Task-level sampling holds one ψ̂_π per formula segment instead and
+   stores ``psi_draw``, which marks the rows where it was drawn; see
+   ``lotus.experiments.representation_hooks``.)
 2. ``batch_hook`` (once per rollout, before the epochs, while ``ppo.cache`` still holds the
    rollout's encodings): the dynamics target ψ̂_{t+1}, rows ``t * N + i`` like the batch::
 
@@ -45,15 +48,16 @@ PPO's hooks: ``Agent.rollout_embedding / update_embedding / eval_embedding``, ``
        terms = rep.losses(RepresentationBatch(
            out.task_embedding, mb.extras["psi_pi"], mb.actions, mb.rewards,
            mb.extras["next_mean"], mb.ends, returns=mb.returns, advantages=mb.advantages,
-           values=mb.values), loss_gen)
+           values=mb.values, old_log_prob=mb.extras["psi_logp"]), loss_gen)
        return {f"rep_{k}": v for k, v in rep.weighted(terms).items()}
 
    Every term a hook returns is added to the loss, so return the weighted, routed terms only
    (``rep.weighted``; their sum is ``rep.total(terms)``) and log ``rep.stats()`` (ϱ) apart.
    One ``backward``, one optimiser step, as now.
-4. ``clip_groups``: under ``tlpg``/``tlpg+bisim`` the encoder's gradient is the
-   representation's alone, and in one global clip a large TLPG gradient would shrink the heads'
-   PPO step, so clip ``[*agent.encoder.parameters(), *rep.parameters()]`` apart from the rest.
+4. ``clip_groups``: clip ``[*agent.encoder.parameters(), *rep.policy.parameters()]`` apart
+   from the heads (in one global clip a large representation gradient would shrink the heads'
+   PPO step), and the dynamics model alone; ``config.clip_groups="joint"`` keeps RGTN's clipping
+   of heads and encoder together when the RL loss reaches the encoder.
 5. Generators: ``rollout_gen`` and ``loss_gen`` are ``torch.Generator``s (a CPU one is fine for a
    CUDA run); save them with the checkpoint, as ``shuffle_rng`` is.
 

@@ -13,7 +13,8 @@ The encoder's gradients come from this loss (``Agent.task_grad = "rl"``). A repr
 tensors computed once per rollout, e.g. the next step's embedding) and ``PPO.extra_losses``
 (named terms added to the PPO loss from the minibatch and the agent's output, whose
 ``task_embedding`` still has its graph to the encoder). ``PPO.clip_groups`` lets it clip its
-gradients apart from the heads'.
+gradients apart from the heads', and the ``param_groups`` argument gives its parameters their own
+learning rate.
 
 ``Agent.select_tasks`` maps the observed formula ids to the ids the heads are conditioned on
 (identity, except for encoders with several readings of a task: DeepLTL's paths); the rollout
