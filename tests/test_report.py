@@ -237,6 +237,24 @@ def test_runs_not_finished_are_listed_not_dropped(sweep, tmp_path):
     assert "- not started (sweep, 1): `none-avoidance-s1`" in text
 
 
+def test_excluded_runs_are_left_out_and_listed(sweep, tmp_path):
+    # A variant whose meaning changed (issue 17's `lotus`) must not pool its old seeds with the
+    # new ones under one method name: --exclude leaves them out, and the report says so.
+    copy = _copy(sweep, tmp_path)
+    everything = load_sweeps([copy])
+    kept = load_sweeps([copy], exclude=[f"{copy.name}/rgcn-*"])
+    assert {r.method for r in everything.runs} == {"none", "rgcn"}
+    assert {r.method for r in kept.runs} == {"none"}
+    assert [(i.run_id, i.state) for i in kept.incomplete] == [("rgcn-avoidance-s1", "excluded")]
+    assert load_sweeps([copy], exclude=["elsewhere/rgcn-*"]).runs == everything.runs
+    out = tmp_path / "rep"
+    assert main(["report", str(copy), "--reference", "none", "--no-embeddings", "--out",
+                 str(out), "--exclude", f"{copy.name}/rgcn-*"]) == 0
+    text = (out / "report.md").read_text()
+    assert "`rgcn-avoidance-s1` (" in text and "excluded" in text
+    assert "| R-GCN |" not in (out / "generalisation.md").read_text()
+
+
 def test_a_split_a_method_could_not_take_is_shown_as_not_evaluated(sweep, tmp_path):
     copy = _copy(sweep, tmp_path)
     record_path = copy / "runs" / "rgcn-avoidance-s1" / "run.json"

@@ -224,9 +224,9 @@ class RepresentationHooks:
         (``encoder_lr_scale`` ≠ 1), else ``None`` (one group, as a plain agent has).
 
         Why: Adam moves every weight by about lr per step whatever the gradient's size, and at
-        PPO's lr of 3e-4 one update (32 steps) moves RGTN's ψ̂ by ~1.9 in L2 (‖ψ̂‖ ≈ 2.7),
-        against a task-policy scale ϱ = 0.1 per dimension: the clipped update's ratio is then
-        e^±100 and TLPG's trust region means nothing. A smaller rate keeps ψ̂'s moves within ϱ.
+        PPO's lr of 3e-4 one update (32 steps) moves RGTN's ψ̂ by ~1.8 in L2 (‖ψ̂‖ ≈ 2.7),
+        against a task-policy scale ϱ = 0.1 per dimension: the clipped update's log-ratios then
+        reach ~200 and TLPG's trust region means nothing. A smaller rate keeps ψ̂'s moves within ϱ.
         """
         scale = self.representation.config.encoder_lr_scale
         if scale == 1.0:

@@ -32,6 +32,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--embed-tasks", type=int, default=100,
                    help="tasks per task type for the embedding figure (default 100)")
     p.add_argument("--no-embeddings", action="store_true", help="skip the embedding figure")
+    p.add_argument("--exclude", action="append", default=[], metavar="FOLDER/RUN",
+                   help="leave out runs matching this shell pattern over '<sweep folder name>/"
+                        "<run id>' (repeatable), e.g. 'sweep-letterworld-1m/lotus-*'")
     p.add_argument("--smooth", type=int, default=curves.SMOOTH,
                    help=f"rolling-mean window of the curves, in logged updates "
                    f"(default {curves.SMOOTH})")
@@ -122,7 +125,7 @@ def report_main(argv: Sequence[str]) -> int:
     if args.embed_tasks < 2 or args.smooth < 1:
         raise ValueError("--embed-tasks must be 2 or more and --smooth 1 or more")
     limits = _limits(args.long_limits)
-    sweep = load_sweeps(args.sweeps)
+    sweep = load_sweeps(args.sweeps, exclude=args.exclude)
     out = Path(args.out or Path(args.sweeps[0]) / "report")
     out.mkdir(parents=True, exist_ok=True)
     info = summary(sweep)

@@ -8,6 +8,7 @@ it silently.
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -181,10 +182,16 @@ def _read_json(path: Path) -> dict[str, Any] | None:
         return None
 
 
-def load_sweeps(folders: list[str | Path]) -> Sweep:
+def load_sweeps(folders: list[str | Path], exclude: Sequence[str] = ()) -> Sweep:
     """The finished runs of every sweep folder (``<folder>/runs/*/run.json``) and the ones that
     are not finished: runs the folder's ``sweep.yaml`` asks for with no folder yet (missing),
-    ``running``, ``failed``, or done at fewer frames than the sweep file now asks for (stale)."""
+    ``running``, ``failed``, or done at fewer frames than the sweep file now asks for (stale).
+
+    ``exclude``: shell patterns over ``<folder name>/<run id>`` (``sweep-letterworld-1m/lotus-*``)
+    of runs to leave out, listed as excluded: e.g. runs of a variant whose meaning has changed,
+    which would otherwise pool with the new variant's seeds under one method name."""
+    import fnmatch
+
     import yaml
 
     sweep = Sweep([Path(f) for f in folders])
@@ -203,6 +210,11 @@ def load_sweeps(folders: list[str | Path]) -> Sweep:
             if record is None:
                 continue
             seen.add(record["run_id"])
+            if any(fnmatch.fnmatchcase(f"{folder.name}/{record['run_id']}", pattern)
+                   for pattern in exclude):
+                sweep.incomplete.append(Incomplete(folder, record["run_id"], "excluded",
+                                                   "left out by --exclude"))
+                continue
             status = record.get("status")
             if status == "done" and record.get("frames", 0) >= target:
                 run = RunData(folder, run_dir, record)
