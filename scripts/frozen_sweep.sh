@@ -7,6 +7,8 @@
 # working tree while a sweep runs changes nothing it computes; each run.json records the sha as
 # `code`. Rerunning the same command resumes: finished runs are skipped and interrupted ones go on
 # from their checkpoints. Uses the project's .venv for the dependencies (scripts/install.sh).
+# To stop a sweep, stop its whole process group (the pool's workers too, or they train on):
+#   kill -- -$(ps -o pgid= -p PID_OF_THIS_SCRIPT | tr -d ' ')
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [ $# -lt 2 ]; then
