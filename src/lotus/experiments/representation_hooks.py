@@ -184,9 +184,9 @@ class RepresentationHooks:
                                                   "psi_logp": self._held_logp, "psi_draw": draw}
 
     def _seen(self, mean: torch.Tensor, psi: torch.Tensor) -> torch.Tensor:
-        """What the heads act on: the sample, or the mean under ``heads_input="mean"`` (the
-        samples then only enter the losses, as an auxiliary task)."""
-        return mean if self.representation.config.heads_input == "mean" else psi
+        """What the heads act on, as in the update: the sample, or the mean under
+        ``heads_input="mean"`` (the samples then only enter the losses)."""
+        return self.representation.embed_for_policy(mean, psi)
 
     def state_dict(self) -> dict[str, Any]:
         """The held task-level samples (empty under per-step sampling), for checkpoints."""
