@@ -115,7 +115,8 @@ def test_a_sac_run_logs_its_statistics_and_resumes_bit_identically(tmp_path):
 
 
 def test_a_sac_run_with_lotus_replays_its_samples_and_trains_the_encoder_and_rho(tmp_path):
-    cfg = tiny(tmp_path / "l", "lotus", representation={"init_std": 0.1})
+    cfg = tiny(tmp_path / "l", "lotus", representation={"init_std": 0.1},
+               sac={"addon_samples": "replayed"})
     seed_everything(cfg.seed)
     env = make_env(cfg)
     sac = build_trainer(cfg, env, agent_spec(env), torch.device("cpu"))

@@ -6,7 +6,9 @@ built; nothing is patched onto an object afterwards. The algorithm asks it:
 - what the heads act on in a rollout step (``rollout_embedding``: also per-step tensors the
   algorithm stores with the transition, e.g. the sampled ψ̂_π and its log-probability), in an
   update (``update_embedding``, from the stored tensors) and outside training
-  (``eval_embedding``); ``squash`` is applied to every encoder output first;
+  (``eval_embedding``); ``squash`` is applied to every encoder output first; an off-policy
+  algorithm that does not replay the stored tensors asks for fresh ones around the current
+  encoder output (``resample``: what ``rollout_embedding`` stores, drawn from the loss generator);
 - whether its losses need ψ̂ of the next task (``needs_next_embedding``): the algorithm then puts
   it, detached, in the batch as ``next_mean``;
 - its losses on a batch (``loss(AddonBatch)``: weighted terms, each added to the loss whose
@@ -77,6 +79,8 @@ class TaskAddon(Protocol):
     def update_embedding(self, mean: Tensor, extras: dict[str, Tensor]) -> Tensor: ...
 
     def eval_embedding(self, mean: Tensor) -> Tensor: ...
+
+    def resample(self, mean: Tensor) -> tuple[Tensor, Tensor]: ...
 
     def loss(self, batch: AddonBatch) -> dict[str, Tensor]: ...
 
@@ -205,6 +209,11 @@ class LotusAddon:
 
     def update_embedding(self, mean: Tensor, extras: dict[str, Tensor]) -> Tensor:
         return self.module.embed_for_policy(mean, extras.get("psi_pi"))
+
+    def resample(self, mean: Tensor) -> tuple[Tensor, Tensor]:
+        """``(psi_pi, psi_logp)``, a fresh draw from N(ψ̂, ϱ) for an update (detached), from
+        the loss generator: the rollout generator's position stays a function of the steps."""
+        return self.module.sample(mean, self.loss_gen)
 
     def eval_embedding(self, mean: Tensor) -> Tensor:
         rep = self.module

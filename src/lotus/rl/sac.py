@@ -49,6 +49,8 @@ from lotus.rl.replay import ReplayBatch, ReplayBuffer
 
 # --------------------------------------------------------------------------- settings
 
+ADDON_SAMPLES = ("redraw", "replayed")
+
 
 @dataclass
 class SACConfig:
@@ -71,6 +73,10 @@ class SACConfig:
     critic_hidden: list[int] = field(default_factory=lambda: [256, 256])
     max_grad_norm: float | None = None  # None: no clipping (the norms are logged either way)
     steps_per_iteration: int = 64  # env steps per ``iterate`` (a progress.csv row, a checkpoint)
+    # How an add-on's task samples (LOTUS's ψ̂_π) enter an update: ``redraw`` draws a fresh one
+    # around the current ψ̂ and the critics see ψ̂ itself; ``replayed`` feeds the critics the
+    # sample stored at collection, as PPO does (see ``SAC``: it diverged on ZoneEnv).
+    addon_samples: str = "redraw"
 
     def __post_init__(self) -> None:
         checks = {
@@ -80,6 +86,9 @@ class SACConfig:
             "utd_ratio": self.utd_ratio > 0, "alpha": self.alpha > 0,
             "steps_per_iteration": self.steps_per_iteration >= 1,
         }
+        if self.addon_samples not in ADDON_SAMPLES:
+            raise ValueError(f"sac: addon_samples must be one of {list(ADDON_SAMPLES)}, got "
+                             f"{self.addon_samples!r}")
         bad = [name for name, ok in checks.items() if not ok]
         if bad:
             raise ValueError(f"sac: invalid value(s) for {bad}: "
@@ -315,13 +324,26 @@ class SACAgent(nn.Module):
 class SAC:
     """SAC for a ``SACAgent`` on a batched task environment with a bounded Box action space.
 
-    The add-on (``agent.addon``, e.g. LOTUS's): the actor acts on what it says (ψ̂_π), the
-    per-step tensors it returns are stored in the replay buffer with the transition, the critics
-    see the stored sample in updates (with the encoder's gradient under the ``rl`` route, as
-    PPO's heads do), and its loss terms join the critic loss, whose backward trains the encoder.
-    TLPG's signal under SAC: ``advantages`` = min Q(s, a) − Q(s, μ(s)) (the critics' value of the
-    stored action against the actor's mean action), ``values`` = Q(s, μ(s)), ``returns`` = the
-    soft Bellman target. Its parameters are optimised with the critic's (the encoder's optimiser).
+    The add-on (``agent.addon``, e.g. LOTUS's): the actor acts on what it says in collection
+    (ψ̂_π ~ N(ψ̂, ϱ)), its loss terms join the critic loss, whose backward trains the encoder, and
+    its parameters are optimised with the critic's. How its samples enter an update is
+    ``cfg.addon_samples``:
+
+    - ``redraw`` (the default): the critics see the task's ψ̂ under the current encoder (with
+      its gradient under the ``rl`` route); a fresh ψ̂_π = ψ̂ + ϱε is drawn for the update from
+      the add-on's loss generator; the actor is trained acting on it; TLPG's signal is
+      ``advantages`` = min Q(s, ψ̂, μ(s, ψ̂_π)) − min Q(s, ψ̂, μ(s, ψ̂)), what acting on the sample
+      is worth against acting on the mean, under the current networks. That makes TLPG's
+      likelihood-ratio gradient an unbiased estimate of ∇ E_ε[Q(s, ψ̂, μ(s, ψ̂ + ϱε))], whatever
+      the age of the replayed transition. Nothing of the add-on is stored in the buffer.
+    - ``replayed``: PPO's routing carried over literally: the per-step tensors are stored with
+      the transition, the critics see the stored ψ̂_π with a straight-through gradient to ψ̂,
+      and the signal is min Q(s, a) − min Q(s, μ(s)) of the stored action. It diverges: a
+      stored ψ̂_π does not move when ψ̂ does, so the critic's gradient on it is applied to ψ̂ for
+      as long as the transition stays in the buffer (10⁵ gradient steps) without ever reducing
+      the loss, and ψ̂ drifts without bound (‖ψ̂‖ 4 → 9,400 on ZoneEnv, docs/results.md §7).
+
+    ``values`` = min Q(s, ψ̂, μ(s, ψ̂)) and ``returns`` = the soft Bellman target in both.
 
     Action noise, random exploration and replay sampling have generators seeded from ``seed``,
     each in the checkpoint.
@@ -332,6 +354,8 @@ class SAC:
         cfg = self.cfg = cfg or SACConfig()
         self.agent, self.env, self.seed = agent, env, seed
         self.addon = agent.addon
+        # Replayed add-on samples are stored with each transition; redrawn ones are not.
+        self.replays_addon = self.addon is not None and cfg.addon_samples == "replayed"
         self.device = agent.device
         self.num_envs = int(env.num_envs)
         space = env.single_action_space
@@ -421,6 +445,8 @@ class SAC:
             action = self.np_rng.uniform(low, high, size=size).astype(np.float32)
         else:
             action = agent.act_on(agent.obs_tensor(obs["obs"]), embedding, False, self.torch_rng)
+        if not self.replays_addon:
+            return action, {}
         return action, {k: v.cpu().numpy() for k, v in extras.items()}
 
     # ------------------------------------------------------------------ collecting and learning
@@ -495,18 +521,21 @@ class SAC:
                                      next_log_prob, alpha, cfg.gamma)
         # With grad: the critic loss is what trains the task encoder.
         mean = agent.embed_tasks(batch.tasks)
-        seen = agent.update_embedding(mean, batch.extras)
+        samples = self._addon_samples(batch, mean)
+        # What the critics see: the stored sample when replayed, else the task's ψ̂ itself.
+        critic_view = samples if self.replays_addon else {}
+        seen = agent.update_embedding(mean, critic_view)
         q1, q2 = critic(batch.obs, seen, actor.from_env(batch.actions))
         q1_loss, q2_loss = F.mse_loss(q1, q_target), F.mse_loss(q2, q_target)
         loss = q1_loss + q2_loss
-        rep_terms = self._addon_terms(batch, mean, seen, q1, q2, q_target, next_mean)
+        rep_terms = self._addon_terms(batch, mean, seen, samples, q1, q2, q_target, next_mean)
         for term in rep_terms.values():
             loss = loss + term
         if not torch.isfinite(loss):
             # Loud, not silent: a diverged critic would otherwise train on for hours and leave
             # a run whose numbers mean nothing (SAC + LOTUS on ZoneEnv did, docs/results.md §7).
             raise FloatingPointError(
-                f"SAC: the critic loss is {float(loss)} at gradient step {self.updates} "
+                f"SAC: the critic loss is {float(loss.detach())} at gradient step {self.updates} "
                 f"(mean Q {float(q1.detach().mean()):.4g}, mean target "
                 f"{float(q_target.mean()):.4g}): training diverged; the last checkpoint is "
                 "from before it")
@@ -517,11 +546,15 @@ class SAC:
         self.critic_optimizer.step()
 
         # Actor: maximise min Q − α log π on its own samples. The embedding is detached (the
-        # encoder is the critic's) and recomputed after the critic's step.
+        # encoder is the critic's) and recomputed after the critic's step. A redrawn add-on
+        # sample keeps its noise: the actor acts on ψ̂ + ϱε, the critics judge under ψ̂.
         with torch.no_grad():
-            embedding = agent.update_embedding(agent.embed_tasks(batch.tasks), batch.extras)
-        action, log_prob = actor.sample(batch.obs, embedding, self.torch_rng)
-        pi_q1, pi_q2 = critic(batch.obs, embedding, action)
+            task = agent.update_embedding(agent.embed_tasks(batch.tasks), critic_view)
+            acting = task
+            if samples and not self.replays_addon:
+                acting = task + (samples["psi_pi"] - mean.detach())
+        action, log_prob = actor.sample(batch.obs, acting, self.torch_rng)
+        pi_q1, pi_q2 = critic(batch.obs, task, action)
         actor_loss = (alpha * log_prob - torch.min(pi_q1, pi_q2)).mean()
         self.actor_optimizer.zero_grad(set_to_none=True)
         actor_loss.backward()  # also fills the critic's grads: cleared before its next step
@@ -551,20 +584,35 @@ class SAC:
         stats.update({name: term.detach() for name, term in rep_terms.items()})
         return stats
 
+    def _addon_samples(self, batch: ReplayBatch, mean: torch.Tensor) -> dict[str, torch.Tensor]:
+        """The add-on's tensors for this update: the stored ones (``replayed``), a fresh
+        ψ̂_π ~ N(ψ̂, ϱ) and its log-probability (``redraw``), none without an add-on."""
+        if self.addon is None:
+            return {}
+        if self.replays_addon:
+            return dict(batch.extras)
+        psi, log_prob = self.addon.resample(mean.detach())
+        return {"psi_pi": psi, "psi_logp": log_prob}
+
     def _addon_terms(self, batch: ReplayBatch, mean: torch.Tensor, seen: torch.Tensor,
-                     q1: torch.Tensor, q2: torch.Tensor, q_target: torch.Tensor,
-                     next_mean: torch.Tensor) -> dict[str, torch.Tensor]:
+                     samples: dict[str, torch.Tensor], q1: torch.Tensor, q2: torch.Tensor,
+                     q_target: torch.Tensor, next_mean: torch.Tensor) -> dict[str, torch.Tensor]:
         """The add-on's weighted loss terms on this batch (none without an add-on)."""
         if self.addon is None:
             return {}
         agent = self.agent
         with torch.no_grad():
-            embedding = seen.detach()
+            task = seen.detach()
             # V(s) ≈ Q(s, μ(s)): the actor's mean action needs no noise (and no generator).
-            mean_action = torch.tanh(agent.actor(batch.obs, embedding)[0])
-            values = torch.min(*agent.critic(batch.obs, embedding, mean_action))
-            advantages = torch.min(q1, q2).detach() - values
-        extras = dict(batch.extras)
+            mean_action = torch.tanh(agent.actor(batch.obs, task)[0])
+            values = torch.min(*agent.critic(batch.obs, task, mean_action))
+            if self.replays_addon:  # the stored action, taken under the stored ψ̂_π
+                acted = torch.min(q1, q2).detach()
+            else:  # the actor's mean action under the fresh ψ̂_π, judged under ψ̂
+                sampled_action = torch.tanh(agent.actor(batch.obs, samples["psi_pi"])[0])
+                acted = torch.min(*agent.critic(batch.obs, task, sampled_action))
+            advantages = acted - values
+        extras = dict(samples)
         if self.addon.needs_next_embedding:
             extras["next_mean"] = next_mean
         return self.addon.loss(AddonBatch(mean, batch.actions, batch.rewards, batch.terminated,
