@@ -41,7 +41,9 @@ if status != "running":
 json.dump(rec, open(path, "w"), indent=1)
 PY
 }
-export FROZEN_COMMAND="bash scripts/frozen_train.sh $out $sha $*"
+# Quoted as a shell would need it (a task such as "F yellow" has a space).
+export FROZEN_COMMAND="bash scripts/frozen_train.sh $(printf '%q ' "$out" "$sha" "$@")"
+FROZEN_COMMAND=${FROZEN_COMMAND% }
 record running
 resume=()
 [ -f "$out/checkpoint.pt" ] && resume=(--resume)
