@@ -175,7 +175,8 @@ def test_cleanup_progresses_on_the_object_states_and_pays_eq1() -> None:
 
 @needs_robosuite
 def test_stack_task_progresses_on_a_scripted_label_sequence() -> None:
-    """grasped, then lifted, then stacked (labels scripted: a grasp needs a policy)."""
+    """grasped, then lifted, then stacked, with the labels scripted (the progression and eq. 1 on
+    their own; the physical grasp-and-stack is the next test)."""
     env = gym.make("lotus/Stack-v0")
     _, info = env.reset(seed=4)
     phi = info["formula"]
@@ -195,6 +196,91 @@ def test_stack_task_progresses_on_a_scripted_label_sequence() -> None:
             assert not terminated and reward == pytest.approx(dense)
     assert expected is TRUE and terminated and info["success"]
     assert reward == pytest.approx(dense + 1.0)
+
+
+def _up(height: float) -> np.ndarray:
+    return np.array([0.0, 0.0, height])
+
+
+class _OscScript:
+    """Drives one Stack env with OSC actions computed from the simulator's state (a proportional
+    controller on the end-effector position, no rotation), recording what the task env reports."""
+
+    def __init__(self, env: gym.Env) -> None:
+        self.env = env
+        self.suite = env.unwrapped.world.envs[0]
+        self.infos: list[dict] = []
+        self.rewards: list[float] = []
+        self.terminated = False
+
+    def eef(self) -> np.ndarray:
+        e = self.suite
+        return np.array(e.sim.data.site_xpos[e.robots[0].eef_site_id["right"]])
+
+    def body(self, body_id: int) -> np.ndarray:
+        return np.array(self.suite.sim.data.body_xpos[body_id])
+
+    def _step(self, pos_action: np.ndarray, gripper: float) -> None:
+        action = np.zeros(7, dtype=np.float32)
+        action[:3], action[6] = pos_action, gripper
+        _, reward, self.terminated, _, info = self.env.step(action)
+        self.infos.append(info)
+        self.rewards.append(reward)
+
+    def move(self, target: np.ndarray, gripper: float, tol: float = 0.01,
+             limit: int = 80) -> None:
+        # 1 in an OSC position action asks for 5 cm; gain 10 saturates beyond 10 cm.
+        for _ in range(limit):
+            error = target - self.eef()
+            if np.linalg.norm(error) < tol or self.terminated:
+                return
+            self._step(np.clip(10.0 * error, -1.0, 1.0), gripper)
+        raise AssertionError(f"did not reach {target} (at {self.eef()})")
+
+    def hold(self, gripper: float, steps: int) -> None:
+        for _ in range(steps):
+            if self.terminated:
+                return
+            self._step(np.zeros(3), gripper)
+
+
+@needs_robosuite
+@pytest.mark.parametrize("seed", [0, 3])
+def test_a_scripted_physical_grasp_and_stack_makes_the_stack_task_true(seed: int) -> None:
+    """Above cube A, open; descend; close; lift; over cube B; lower; open: the real simulation
+    labels grasped, lifted and stacked in turn, and φ_stack progresses to TRUE (no scripted
+    labels: the labelling is the env's)."""
+    env = gym.make("lotus/Stack-v0")
+    _, info = env.reset(seed=seed)
+    phi = info["formula"]
+    run = _OscScript(env)
+    e = run.suite
+    cube_a = run.body(e.cubeA_body_id)
+    run.move(cube_a + _up(0.10), gripper=-1)  # above A, open
+    run.move(cube_a, gripper=-1, tol=0.005)  # fingers around A
+    run.hold(gripper=1, steps=10)  # close
+    assert run.infos[-1]["label"] == {"cube_grasped"}
+    assert run.infos[-1]["formula"] == parse("F (cube_lifted & F cube_stacked)")
+    run.move(run.eef() + _up(0.15), gripper=1)  # lift
+    assert {"cube_grasped", "cube_lifted"} <= run.infos[-1]["label"]
+    assert run.infos[-1]["formula"] == parse("F cube_stacked")
+    cube_b = run.body(e.cubeB_body_id)
+    run.move(cube_b + _up(0.12), gripper=1)  # over B
+    assert "cube_aligned" in run.infos[-1]["label"]
+    run.move(cube_b + _up(0.025 + 0.02 + 0.005), gripper=1)  # A just above B
+    assert not run.terminated
+    run.hold(gripper=-1, steps=15)  # open: A rests on B
+    last = run.infos[-1]
+    assert run.terminated and last["success"] and last["formula"] is TRUE
+    assert "cube_stacked" in last["label"] and "cube_grasped" not in last["label"]
+    assert e._check_success()  # robosuite agrees
+    # The formula went through exactly the progressions of the labels the env reported.
+    expected = phi
+    for step_info in run.infos:
+        expected = progress(expected, step_info["label"])
+        assert step_info["formula"] == expected
+    assert run.rewards[-1] == pytest.approx(float(env.unwrapped.world.reward[0]) + 1.0)
+    assert len(run.infos) < 200
 
 
 # --------------------------------------------------------------------------- batching, seeding
