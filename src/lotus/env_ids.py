@@ -12,7 +12,8 @@ Without ``import lotus``, Gymnasium's module prefix imports it first::
 
 The factories and their keyword arguments are described in :mod:`lotus.envs.registration`
 (LetterWorld, LTL bootcamp), :mod:`lotus.envs.zones.registration` (ZoneEnv) and
-:mod:`lotus.envs.dexart.registration` (the DexArt-like Toilet, Trashcan, Faucet, Dispenser)
+:mod:`lotus.envs.dexart.registration` (the DexArt-like Toilet, Trashcan, Faucet, Dispenser),
+:mod:`lotus.envs.adroit.registration` (gymnasium-robotics' AdroitHandDoor as a TL-MDP)
 and :mod:`lotus.envs.robosuite.registration` (Stack, Cleanup, NutAssembly; robosuite is the
 optional extra ``lotus-rl[robosuite]``).
 """
@@ -25,6 +26,7 @@ _GRID = "lotus.envs.registration"
 _ZONES = "lotus.envs.zones.registration"
 _DEXART = "lotus.envs.dexart.registration"
 _ROBOSUITE = "lotus.envs.robosuite.registration"
+_ADROIT = "lotus.envs.adroit.registration"
 
 # LetterWorld and the LTL bootcamp (pure numpy).
 GRID_ENV_IDS: dict[str, dict[str, str]] = {
@@ -46,6 +48,11 @@ DEXART_ENV_IDS: dict[str, dict[str, str]] = {
                                       "vector_entry_point": f"{_DEXART}:make_{name}_task_vec"}
     for name in ("toilet", "trashcan", "faucet", "dispenser")
 }
+# gymnasium-robotics' AdroitHandDoor with our labels (imported when an env is made).
+ADROIT_ENV_IDS: dict[str, dict[str, str]] = {
+    "lotus/AdroitDoor-v0": {"entry_point": f"{_ADROIT}:make_adroit_door_task",
+                            "vector_entry_point": f"{_ADROIT}:make_adroit_door_task_vec"},
+}
 # Robosuite manipulation (the optional extra lotus-rl[robosuite], imported when an env is made;
 # registered without it, so that asking for one says which extra is missing).
 ROBOSUITE_ENV_IDS: dict[str, dict[str, str]] = {
@@ -55,7 +62,7 @@ ROBOSUITE_ENV_IDS: dict[str, dict[str, str]] = {
                         ("nut_assembly", "NutAssembly"))
 }
 ENV_IDS: dict[str, dict[str, str]] = {**GRID_ENV_IDS, **ZONE_ENV_IDS, **DEXART_ENV_IDS,
-                                      **ROBOSUITE_ENV_IDS}
+                                      **ADROIT_ENV_IDS, **ROBOSUITE_ENV_IDS}
 
 
 def register(ids: Mapping[str, Mapping[str, str]] = ENV_IDS) -> None:

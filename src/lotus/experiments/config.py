@@ -463,6 +463,8 @@ ENV_PRESETS: dict[str, dict[str, Any]] = {
     "trashcan": {"env": {"tasks": "F (lid_approached & F (lid_grasped & F lid_opened))"}},
     "faucet": {"env": {"tasks": "F (handle_approached & F (handle_grasped & F handle_turned))"}},
     "dispenser": {"env": {"tasks": "F (pump_approached & F (pump_grasped & F pump_pressed))"}},
+    # gymnasium-robotics' AdroitHandDoor (lotus.envs.adroit.labels.TASK, written out likewise).
+    "adroit_door": {"env": {"tasks": "F (handle_reached & F (latch_turned & F door_open))"}},
     # The robosuite tasks (lotus.envs.robosuite.labels.TASKS; written out so that reading a
     # config imports no robosuite; a test checks they agree). φ_cleanup is the paper's.
     "stack": {"env": {"tasks": "F (cube_grasped & F (cube_lifted & F cube_stacked))"}},

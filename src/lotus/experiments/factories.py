@@ -51,16 +51,17 @@ def configure_torch(cfg: Config) -> torch.device:
 
 def _env_factories(batched: bool = True) -> dict[str, Any]:
     from lotus import envs
+    from lotus.envs.adroit import adroit_factories  # adroit_door
     from lotus.envs.dexart import dexart_factories  # toilet, trashcan, faucet, dispenser
     from lotus.envs.robosuite import robosuite_factories  # stack, cleanup (needs the extra)
 
     if batched:
         return {"letterworld": envs.make_letterworld_task_vec, "bootcamp": envs.make_bootcamp_vec,
                 "zones": envs.make_zone_task_vec, **dexart_factories(batched),
-                **robosuite_factories(batched)}
+                **adroit_factories(batched), **robosuite_factories(batched)}
     return {"letterworld": envs.make_letterworld_task, "bootcamp": envs.make_bootcamp,
             "zones": envs.make_zone_task, **dexart_factories(batched),
-            **robosuite_factories(batched)}
+            **adroit_factories(batched), **robosuite_factories(batched)}
 
 
 def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,

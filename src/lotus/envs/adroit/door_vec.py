@@ -1,0 +1,194 @@
+"""N of gymnasium-robotics' ``AdroitHandDoor`` envs stepped one after another: the batched world
+of ``lotus/AdroitDoor-v0``.
+
+Each env is gymnasium-robotics' own ``AdroitHandDoorEnv`` (the v1 class, with its model, action
+scaling, frame skip and door randomisation), made once and stepped through its ``step()``; this
+class adds what a TL-MDP needs: labels from the simulator after every step
+(:mod:`lotus.envs.adroit.labels`), D4RL's dense reward normalised as R̃, an episode length, and
+per-env generators. Nothing of the wrapped env is changed.
+
+Observation ``float32[39]``: the env's own (27 hand and arm joint angles, the latch and door
+angles, palm and handle positions and their difference, a door-open flag). Action
+``[-1, 1]^28``, the env's (absolute joint targets mapped onto the actuators' ranges). 5 physics
+steps of 2 ms a step; 200 steps an episode (``AdroitHandDoor-v1``'s ``max_episode_steps``).
+Never terminates by itself; the task wrapper ends an episode when the task is decided.
+
+Seeding: env i's generator (``rngs[i]``) becomes the wrapped env's ``np_random`` before each
+reset, so a seed fixes the door's position (x in [-0.3, -0.2], y in [0.25, 0.35], z in
+[0.252, 0.35] m, the env's randomisation); MuJoCo is deterministic from there.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from lotus.envs.adroit import labels as lab
+from lotus.envs.adroit.package import door_env_class
+from lotus.envs.dexart.scene import HAND_PARTS
+from lotus.envs.worlds import (
+    check_num_envs,
+    check_render_mode,
+    observe_rows,
+    read_only_zeros,
+    reseed,
+)
+
+METADATA: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 20}
+EPISODE_LENGTH = 200
+OBS_SIZE = 39
+ACTION_SIZE = 28
+
+
+def _geom_parts(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """Per geom: its hand part (an index into ``HAND_PARTS``, -1 for none) and whether it
+    belongs to the latch body."""
+    body_part = np.full(model.nbody, -1, dtype=np.int64)
+    for b in range(model.nbody):
+        name = model.body(b).name
+        for k, prefix in enumerate(HAND_PARTS):
+            if name.startswith(prefix):
+                body_part[b] = k
+                break
+    geom_body = model.geom_bodyid
+    return body_part[geom_body], geom_body == model.body("latch").id
+
+
+class AdroitDoorVec:
+    """``num_envs`` AdroitHandDoor envs.
+
+    Args:
+        num_envs: batch size.
+        render_mode: ``None`` or ``"rgb_array"`` (the wrapped env's renderer; needs offscreen
+            GL, e.g. ``MUJOCO_GL=egl``).
+        episode_length: steps before truncation.
+        dense_reward: weight of R̃ (0 leaves only the task reward of the TL-MDP).
+    """
+
+    metadata = METADATA
+
+    def __init__(self, num_envs: int, render_mode: str | None = None, *,
+                 episode_length: int = EPISODE_LENGTH, dense_reward: float = 1.0) -> None:
+        check_num_envs(num_envs)
+        check_render_mode(render_mode, METADATA["render_modes"])
+        door_env = door_env_class()
+        self.num_envs = num_envs
+        self.render_mode = render_mode
+        self.episode_length = int(episode_length)
+        self.dense_weight = float(dense_reward)
+        self.propositions: tuple[str, ...] = lab.PROPOSITIONS
+        self.label_sets: tuple[frozenset[str], ...] = lab.LABEL_SETS
+        self.envs: list[Any] = [door_env(render_mode=render_mode) for _ in range(num_envs)]
+        first = self.envs[0]
+        model = first.model
+        self._hinge = int(model.jnt_qposadr[model.joint("door_hinge").id])
+        self._latch = int(model.jnt_qposadr[model.joint("latch").id])
+        self._palm, self._handle = first.grasp_site_id, first.handle_site_id
+        self._geom_part, self._geom_latch = _geom_parts(model)
+        self.single_observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float32)
+        self.single_action_space = spaces.Box(-1.0, 1.0, (ACTION_SIZE,), dtype=np.float32)
+        n = num_envs
+        self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.obs = np.zeros((n, OBS_SIZE), dtype=np.float32)
+        # What the labels and R̃ are computed from (kept for tests and diagnostics).
+        self.distance = np.zeros(n)
+        self.touching = np.zeros(n, dtype=np.int64)
+        self.latch = np.zeros(n)
+        self.hinge = np.zeros(n)
+        self.speed_sq = np.zeros(n)
+        self.env_reward = np.zeros(n)  # what the wrapped env's step() returned, unscaled
+        self.labels = np.zeros(n, dtype=np.int64)
+        self._never = read_only_zeros(n, bool)
+
+    # ------------------------------------------------------------------ BatchedWorld
+
+    def reset_envs(self, index: np.ndarray | Sequence[int],
+                   seeds: Sequence[int | None] | None = None) -> None:
+        """Start new episodes in envs ``index``; ``seeds`` (one per index) re-seeds them first."""
+        index = reseed(self.rngs, index, seeds)
+        for i in index.tolist():
+            env = self.envs[i]
+            env.np_random = self.rngs[i]  # the env draws the door's position from it
+            obs, _ = env.reset()
+            self.obs[i] = obs
+            self.steps[i] = 0
+            self.env_reward[i] = 0.0
+        self._measure(index)
+
+    def step_world(self, actions: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Advance every env one step; ``(R̃, terminated, truncated, label id)``, each ``[N]``.
+        The terminated array is shared and read-only (always False)."""
+        actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, ACTION_SIZE)
+        for i, env in enumerate(self.envs):
+            obs, reward, *_ = env.step(actions[i])  # clips to [-1, 1] itself
+            self.obs[i] = obs
+            self.env_reward[i] = reward
+        self.steps += 1
+        self._measure()
+        reward = lab.door_reward(self.distance, self.hinge, self.speed_sq)
+        if self.dense_weight != 1.0:
+            reward = (reward * self.dense_weight).astype(np.float32)
+        return reward, self._never, self.steps >= self.episode_length, self.labels
+
+    def observe(self, index: np.ndarray | None = None) -> np.ndarray:
+        """float32 ``[N, 39]`` (see the module doc)."""
+        return observe_rows(self.obs, index)
+
+    def render(self, index: int = 0, caption: str = "") -> np.ndarray | None:
+        """An RGB frame of env ``index`` from the wrapped env's renderer (needs offscreen GL).
+        The caption is not drawn."""
+        if self.render_mode is None:
+            return None
+        return self.envs[index].render()
+
+    # ------------------------------------------------------------------ state access
+
+    def set_state(self, i: int, *, hinge: float | None = None, latch: float | None = None,
+                  qpos: np.ndarray | None = None) -> None:
+        """Put env ``i`` at rest with the door ``hinge``, the ``latch`` or all 30 ``qpos`` (the
+        28 arm and hand joints, then hinge and latch) given; recompute the kinematics and
+        contacts, relabel and re-observe (tests, demos)."""
+        env = self.envs[i]
+        q = env.data.qpos.copy() if qpos is None else np.asarray(qpos, dtype=np.float64).copy()
+        if hinge is not None:
+            q[self._hinge] = hinge
+        if latch is not None:
+            q[self._latch] = latch
+        env.set_state(q, np.zeros_like(env.data.qvel))  # runs mj_forward: contacts too
+        self.obs[i] = env._get_obs()
+        self._measure(np.array([i]))
+
+    def _measure(self, index: np.ndarray | None = None) -> None:
+        """Recompute the label inputs and labels of envs ``index`` (default all)."""
+        envs = range(self.num_envs) if index is None else index.tolist()
+        labels = self.labels.copy()  # a new array: the task env may still hold the old one
+        for i in envs:
+            d = self.envs[i].data
+            touching = 0
+            if d.ncon:
+                geoms = d.contact.geom  # [ncon, 2]
+                part = self._geom_part[geoms]
+                latch = self._geom_latch[geoms]
+                # A contact pairs a hand part with the latch, in either order.
+                hand_on_latch = np.concatenate([part[:, 0][latch[:, 1]], part[:, 1][latch[:, 0]]])
+                touching = int(np.unique(hand_on_latch[hand_on_latch >= 0]).size)
+            self.distance[i] = float(np.linalg.norm(d.site_xpos[self._palm]
+                                                    - d.site_xpos[self._handle]))
+            self.touching[i] = touching
+            self.latch[i] = d.qpos[self._latch]
+            self.hinge[i] = d.qpos[self._hinge]
+            self.speed_sq[i] = float(d.qvel @ d.qvel)
+        sel = slice(None) if index is None else index
+        labels[sel] = lab.label_ids(self.distance[sel], self.touching[sel], self.latch[sel],
+                                    self.hinge[sel])
+        self.labels = labels
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
