@@ -43,3 +43,18 @@ def test_lotus_plot_writes_a_png_and_names_a_missing_run(lotus_run, tmp_path, ca
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
     assert main(["plot", str(tmp_path / "nothing")]) == 2
     assert "no progress.csv in" in capsys.readouterr().err
+
+
+def test_runs_are_compared_on_chosen_columns_and_bad_columns_are_named(lotus_run, tmp_path,
+                                                                       capsys):
+    out = tmp_path / "cmp.png"
+    args = ["plot", str(lotus_run), str(lotus_run), "--columns", "success_rate,psi_norm",
+            "--labels", "a,b", "--out", str(out)]
+    assert main(args) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
+    assert main(["plot", str(lotus_run), "--columns", "psi_nrm", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "no run logs ['psi_nrm']" in err and "'psi_norm'" in err
+    with pytest.raises(SystemExit):
+        main(["plot", str(lotus_run), str(lotus_run)])  # two runs, no --columns
+    assert "comparing runs needs --columns and --out" in capsys.readouterr().err

@@ -1,5 +1,6 @@
 """One run's training curves in one figure: what a run's progress.csv says, to look at before
-trusting a result (``lotus plot RUN``).
+trusting a result (``lotus plot RUN``); or several runs side by side, one panel per column
+(``lotus plot RUN RUN ... --columns success_rate,psi_norm``).
 
 Four panels against frames: the episode statistics (success rate, return), every loss column,
 every gradient norm (log scale), and the learned scales (the action entropy, SAC's temperature α,
@@ -35,16 +36,9 @@ def panels_of(rows: list[dict[str, float]]) -> list[tuple[str, list[str], bool]]
     return panels
 
 
-def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
-    """Write the run's curves to ``out`` (default ``<run_dir>/curves.png``) and return its path.
-    A run folder without a progress.csv, or one with no rows, is a ``FileNotFoundError`` /
-    ``ValueError`` naming it."""
-    import matplotlib
-
-    matplotlib.use("Agg")  # files only, no display
-    import matplotlib.pyplot as plt
-    from matplotlib.ticker import EngFormatter
-
+def run_rows(run_dir: str | Path) -> list[dict[str, float]]:
+    """The rows of a run's progress.csv; a folder without one, or one with no rows, is a
+    ``FileNotFoundError`` / ``ValueError`` naming it."""
     run_dir = Path(run_dir)
     path = run_dir / "progress.csv"
     if not path.is_file():
@@ -52,6 +46,25 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
     rows = read_csv(path)
     if not rows:
         raise ValueError(f"lotus plot: {path} has no rows yet")
+    return rows
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only, no display
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
+    """Write the run's curves to ``out`` (default ``<run_dir>/curves.png``) and return its path."""
+    from matplotlib.ticker import EngFormatter
+
+    plt = _pyplot()
+    run_dir = Path(run_dir)
+    rows = run_rows(run_dir)
     frames = [r["frames"] for r in rows]
     panels = panels_of(rows)
     fig, axes = plt.subplots(len(panels), 1, figsize=(8, 2.6 * len(panels)), sharex=True,
@@ -69,6 +82,50 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
     fig.suptitle(str(run_dir), fontsize=10)
     fig.tight_layout()
     out = Path(out) if out is not None else run_dir / "curves.png"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+LOG_SCALED = ("grad_norm", "q1", "q2", "psi_norm")  # columns whose runaway a log axis shows
+
+
+def plot_runs(run_dirs: list[str | Path], columns: list[str], out: str | Path,
+              labels: list[str] | None = None) -> Path:
+    """Several runs on shared axes, one panel per column against frames; ``labels`` default to
+    the folder names. A column no run logs is a ``ValueError`` naming the columns there are."""
+    from matplotlib.ticker import EngFormatter
+
+    if not run_dirs or not columns:
+        raise ValueError("lotus plot: comparing runs needs at least one run and one column")
+    labels = labels or [Path(d).name for d in run_dirs]
+    if len(labels) != len(run_dirs):
+        raise ValueError(f"lotus plot: {len(labels)} labels for {len(run_dirs)} runs")
+    data = [run_rows(d) for d in run_dirs]
+    logged = set().union(*(r[0].keys() for r in data))
+    missing = [c for c in columns if c not in logged]
+    if missing:
+        raise ValueError(f"lotus plot: no run logs {missing}; the columns are "
+                         f"{sorted(logged - {'update', 'frames', 'time'})}")
+    plt = _pyplot()
+    fig, axes = plt.subplots(len(columns), 1, figsize=(8, 2.4 * len(columns)), sharex=True,
+                             squeeze=False)
+    for ax, column in zip(axes[:, 0], columns, strict=True):
+        for rows, label in zip(data, labels, strict=True):
+            points = [(r["frames"], r[column]) for r in rows
+                      if column in r and not math.isnan(r[column])]
+            if points:
+                ax.plot(*zip(*points, strict=True), label=label, linewidth=1.2)
+        if any(column.startswith(k) or column.endswith(k) for k in LOG_SCALED):
+            ax.set_yscale("log")
+        ax.set_title(column, fontsize=10, loc="left")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    axes[-1, 0].set_xlabel("frames")
+    axes[-1, 0].xaxis.set_major_formatter(EngFormatter())
+    fig.tight_layout()
+    out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
     plt.close(fig)
