@@ -4,7 +4,8 @@ Observation ``float32[D]`` (robot proprioception + object state), action ``[-1, 
 end-effector pose deltas and the gripper), reward robosuite's dense reward (R̃), truncated after
 500 steps, never terminated (see :mod:`lotus.envs.robosuite.manipulation_vec`). ``label()``
 gives the propositions true now (:mod:`lotus.envs.robosuite.labels`); pose a task with
-:class:`lotus.envs.TaskWrapper` (the ``lotus/Stack-v0`` ... ids do).
+:class:`lotus.envs.TaskWrapper` (the ``lotus/Stack-v0`` ... ids do). :class:`PrimitiveRobosuiteEnv`
+is the same env with behaviour primitives as its actions.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 from lotus.envs.robosuite.manipulation_vec import METADATA, RobosuiteVec
+from lotus.envs.robosuite.primitive_world import PrimitiveWorld
 from lotus.envs.worlds import BatchOfOneEnv
 
 
@@ -45,3 +47,12 @@ class RobosuiteEnv(BatchOfOneEnv):
 
     def close(self) -> None:
         self.world.close()
+
+
+class PrimitiveRobosuiteEnv(RobosuiteEnv):
+    """One env driven by behaviour primitives (a batch of one
+    :class:`~lotus.envs.robosuite.primitive_world.PrimitiveWorld`); ``options`` are its
+    (``manipulation``, ``primitive_episode_length``, ``dense_reward``, ``primitive_config``,
+    ``control_freq``, ``suite_options``)."""
+
+    world_type = PrimitiveWorld

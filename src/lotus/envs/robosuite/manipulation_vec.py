@@ -148,17 +148,37 @@ class RobosuiteVec:
                           self._action_low, self._action_high)
         labels = np.empty(self.num_envs, dtype=np.int64)
         reward = np.empty(self.num_envs, dtype=np.float32)
-        for i, env in enumerate(self.envs):
-            obs, r, _, _ = env.step(actions[i])
-            self._store(i, obs)
-            reward[i] = r
-            labels[i] = lab.label_id(self._labelling(env))
+        for i in range(self.num_envs):
+            reward[i], labels[i] = self._advance(i, actions[i])
         self.steps += 1
         self.reward = reward
         self.labels = labels
         if self.dense_weight != 1.0:
             reward = (reward * self.dense_weight).astype(np.float32)
         return reward, self._never, self.steps >= self.episode_length, labels
+
+    def step_env(self, i: int, action: np.ndarray) -> tuple[float, int]:
+        """Advance env ``i`` alone one control step (the primitives' sub-steps); its raw R̃ and
+        label id. Counts no episode step; ``labels`` is a new array afterwards."""
+        action = np.clip(np.asarray(action, dtype=np.float64), self._action_low,
+                         self._action_high)
+        reward, label = self._advance(i, action)
+        labels = self.labels.copy()  # the task env may still hold the old array
+        labels[i] = label
+        self.labels = labels
+        return reward, label
+
+    def _advance(self, i: int, action: np.ndarray) -> tuple[float, int]:
+        obs, reward, _, _ = self.envs[i].step(action)
+        self._store(i, obs)
+        return float(reward), lab.label_id(self._labelling(self.envs[i]))
+
+    def eef_pose(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """Env ``i``'s end-effector (grip site) position and rotation matrix, world frame."""
+        env = self.envs[i]
+        site = env.robots[0].eef_site_id["right"]
+        return (np.array(env.sim.data.site_xpos[site]),
+                np.array(env.sim.data.site_xmat[site]).reshape(3, 3))
 
     def observe(self, index: np.ndarray | None = None) -> np.ndarray:
         """float32 ``[N, D]`` (see the module doc)."""

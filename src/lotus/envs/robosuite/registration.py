@@ -12,7 +12,10 @@ robosuite (the optional extra ``lotus-rl[robosuite]``) and no MuJoCo.
 Keyword arguments: ``task`` (default the task's formula, e.g. ``F (push_jellobox & F
 pnp_spamcan)`` for Cleanup; any sampler, formula or formula text over its propositions),
 ``task_reward``, ``timeout_terminal``, ``episode_length``, ``dense_reward`` (weight of R̃),
-``control_freq``, ``suite_options``. Without robosuite installed, making one raises
+``control_freq``, ``suite_options``; ``action_space="primitives"`` (default ``"osc"``) drives the
+env with MAPLE-style behaviour primitives
+(:mod:`~lotus.envs.robosuite.primitive_world`), with ``primitive_episode_length`` (primitive
+calls, default 150) in place of ``episode_length``. Without robosuite installed, making one raises
 :class:`~lotus.envs.robosuite.suite.RobosuiteMissing`, which names the extra.
 
 The training config names them ``stack``, ``cleanup``, ``nut_assembly`` (``lotus train --env
@@ -34,31 +37,55 @@ if TYPE_CHECKING:
     from lotus.envs.vec_task import VecTaskEnv
 
 
+ACTION_SPACES = ("osc", "primitives")
+
+
+def _check_action_space(action_space: str) -> bool:
+    """Whether ``action_space`` is the primitives'; a clear error for an unknown one."""
+    if action_space not in ACTION_SPACES:
+        raise ValueError(f"unknown action_space {action_space!r}; known: "
+                         f"{', '.join(ACTION_SPACES)}")
+    return action_space == "primitives"
+
+
 def make_robosuite_task(manipulation: str, task: TaskSpec | None = None, *,
                         render_mode: str | None = None, task_reward: float = 1.0,
-                        timeout_terminal: bool = False, **world: Any) -> TaskWrapper:
-    """One TL-MDP of robosuite task ``manipulation``; ``world`` goes to :class:`RobosuiteEnv`."""
+                        timeout_terminal: bool = False, action_space: str = "osc",
+                        **world: Any) -> TaskWrapper:
+    """One TL-MDP of robosuite task ``manipulation``; ``world`` goes to :class:`RobosuiteEnv`
+    (``action_space="osc"``) or :class:`PrimitiveRobosuiteEnv` (``"primitives"``)."""
     from lotus.envs.robosuite.labels import default_task
-    from lotus.envs.robosuite.manipulation_env import RobosuiteEnv
+    from lotus.envs.robosuite.manipulation_env import PrimitiveRobosuiteEnv, RobosuiteEnv
+    from lotus.envs.robosuite.primitive_task import PrimitiveTaskWrapper
     from lotus.envs.task_wrapper import TaskWrapper
 
-    env = RobosuiteEnv(render_mode, manipulation=manipulation, **world)
-    return TaskWrapper(env, task or default_task(manipulation), task_reward=task_reward,
-                       timeout_terminal=timeout_terminal)
+    primitives = _check_action_space(action_space)
+    env_type = PrimitiveRobosuiteEnv if primitives else RobosuiteEnv
+    wrapper = PrimitiveTaskWrapper if primitives else TaskWrapper
+    env = env_type(render_mode, manipulation=manipulation, **world)
+    return wrapper(env, task or default_task(manipulation), task_reward=task_reward,
+                   timeout_terminal=timeout_terminal)
 
 
 def make_robosuite_task_vec(manipulation: str, num_envs: int = 4, task: TaskSpec | None = None,
                             *, render_mode: str | None = None, task_reward: float = 1.0,
-                            timeout_terminal: bool = False, **world: Any) -> VecTaskEnv:
+                            timeout_terminal: bool = False, action_space: str = "osc",
+                            **world: Any) -> VecTaskEnv:
     """``num_envs`` TL-MDPs of robosuite task ``manipulation`` (stepped serially); ``world``
-    goes to :class:`RobosuiteVec`."""
+    goes to :class:`RobosuiteVec` or, with ``action_space="primitives"``, to
+    :class:`PrimitiveWorld`."""
     from lotus.envs.robosuite.labels import default_task
     from lotus.envs.robosuite.manipulation_vec import RobosuiteVec
+    from lotus.envs.robosuite.primitive_task import PrimitiveVecTaskEnv
+    from lotus.envs.robosuite.primitive_world import PrimitiveWorld
     from lotus.envs.vec_task import VecTaskEnv
 
-    vec = RobosuiteVec(num_envs, render_mode, manipulation=manipulation, **world)
-    return VecTaskEnv(vec, task or default_task(manipulation), task_reward=task_reward,
-                      timeout_terminal=timeout_terminal)
+    primitives = _check_action_space(action_space)
+    world_type = PrimitiveWorld if primitives else RobosuiteVec
+    task_env = PrimitiveVecTaskEnv if primitives else VecTaskEnv
+    vec = world_type(num_envs, render_mode, manipulation=manipulation, **world)
+    return task_env(vec, task or default_task(manipulation), task_reward=task_reward,
+                    timeout_terminal=timeout_terminal)
 
 
 # One pair of named functions per task, so that entry points are "module:function" strings.

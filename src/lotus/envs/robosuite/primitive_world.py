@@ -1,0 +1,179 @@
+"""The robosuite worlds with MAPLE-style behaviour primitives as the action space: one world step
+is one primitive call, which runs many OSC control steps of a :class:`RobosuiteVec` underneath.
+
+Action ``[-1, 1]^(k + p)``: ``k`` = 5 primitive scores (atomic, reach, grasp, push, open), then
+``p`` = 7 parameters shared by all primitives (each uses the first ones it needs); the primitive
+is the argmax of the scores, its parameters are rescaled to the workspace
+(:mod:`lotus.envs.robosuite.primitives`). Why a flat Box: SAC needs a continuous action, see
+``docs/robosuite.md`` ("How SAC handles the hybrid action").
+
+Per call: R̃ is the sum of the control steps' dense rewards (MAPLE's skill controller sums them),
+times ``dense_reward``; the observation and the label are those after the last control step; the
+episode is ``primitive_episode_length`` calls (MAPLE: 150), never a number of control steps.
+
+**Labels at every control step.** A proposition may hold only in the middle of a call (the cube
+grasped while a release opens the fingers, an object pushed through a region). A task env that
+poses a task on this world (:class:`~lotus.envs.robosuite.primitive_task.PrimitiveVecTaskEnv`,
+:class:`~lotus.envs.robosuite.primitive_task.PrimitiveTaskWrapper`) sets :attr:`substep_hook`:
+after every control step but a call's last, the world hands it the label and the hook progresses
+the env's formula with it, unless that progression would decide the task (TRUE or FALSE); then
+the call stops there, and that label is the step's label, which the task env progresses as
+usual. So the formula is progressed with every control step's label in turn, exactly as the
+low-level TL-MDP would be, and eq. 1's r_φ is paid once, on the step that decides the task.
+Without a hook (no task), the world labels only the last control step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from lotus.envs.robosuite import primitives as prim
+from lotus.envs.robosuite.manipulation_vec import METADATA, RobosuiteVec
+from lotus.envs.worlds import read_only_zeros
+
+PRIMITIVE_EPISODE_LENGTH = 150  # primitive calls (MAPLE's)
+
+#: ``hook(env index, label id) -> True`` when progressing that env's task with the label
+#: would decide it (the call stops there); otherwise the hook has progressed it.
+SubstepHook = Callable[[int, int], bool]
+
+
+class PrimitiveWorld:
+    """``num_envs`` robosuite envs of one task, driven by behaviour primitives.
+
+    Args:
+        num_envs, render_mode, manipulation, control_freq, suite_options: as
+            :class:`RobosuiteVec`'s.
+        primitive_episode_length: primitive calls before truncation (MAPLE: 150).
+        dense_reward: weight of R̃ (the summed dense reward of a call's control steps).
+        primitive_config: workspace, lift height, thresholds
+            (:class:`~lotus.envs.robosuite.primitives.PrimitiveConfig`).
+    """
+
+    metadata = METADATA
+
+    def __init__(self, num_envs: int, render_mode: str | None = None, *,
+                 primitive_episode_length: int = PRIMITIVE_EPISODE_LENGTH,
+                 dense_reward: float = 1.0,
+                 primitive_config: prim.PrimitiveConfig | None = None,
+                 **world: Any) -> None:
+        if "episode_length" in world:
+            raise ValueError("with action_space='primitives' an episode counts primitive "
+                             "calls: set primitive_episode_length (MAPLE: 150), not "
+                             "episode_length (control steps)")
+        if int(primitive_episode_length) < 1:
+            raise ValueError(f"primitive_episode_length must be at least 1, got "
+                             f"{primitive_episode_length}")
+        # The control steps are never truncated: the episode is counted here, in calls.
+        self.inner = RobosuiteVec(num_envs, render_mode, episode_length=np.iinfo(np.int64).max,
+                                  **world)
+        self.config = primitive_config or prim.PrimitiveConfig()
+        self.num_envs = num_envs
+        self.render_mode = render_mode
+        self.manipulation = self.inner.manipulation
+        self.episode_length = int(primitive_episode_length)
+        self.dense_weight = float(dense_reward)
+        self.propositions = self.inner.propositions
+        self.label_sets = self.inner.label_sets
+        self.envs = self.inner.envs
+        self.rngs = self.inner.rngs  # the same list: re-seeding reaches the robosuite envs
+        self.single_observation_space = self.inner.single_observation_space
+        self.single_action_space = spaces.Box(-1.0, 1.0, (prim.action_size(),),
+                                              dtype=np.float32)
+        self.substep_hook: SubstepHook | None = None
+        n = num_envs
+        self.steps = np.zeros(n, dtype=np.int64)  # primitive calls this episode
+        self.substeps = np.zeros(n, dtype=np.int64)  # control steps this episode
+        self.reward = np.zeros(n, dtype=np.float32)  # summed raw R̃ of the last call
+        self.last_primitive = ["" for _ in range(n)]
+        self.last_substep_labels: list[list[int]] = [[] for _ in range(n)]
+        self._gripper = np.full(n, -1.0)  # the gripper command the next call keeps
+        self._home = np.tile(np.eye(3), (n, 1, 1))  # start orientation (grasp / push yaw 0)
+        self._never = read_only_zeros(n, bool)
+
+    @property
+    def labels(self) -> np.ndarray:
+        return self.inner.labels
+
+    # ------------------------------------------------------------------ BatchedWorld
+
+    def reset_envs(self, index: np.ndarray | Sequence[int],
+                   seeds: Sequence[int | None] | None = None) -> None:
+        """Start new episodes in envs ``index`` (re-seeded first when ``seeds`` is given)."""
+        self.inner.reset_envs(index, seeds)
+        for i in np.asarray(index, dtype=np.int64).tolist():
+            self.steps[i] = self.substeps[i] = 0
+            self.reward[i] = 0.0
+            self._gripper[i] = -1.0  # robosuite resets with the fingers open
+            self._home[i] = self.inner.eef_pose(i)[1]
+            self.last_primitive[i] = ""
+            self.last_substep_labels[i] = []
+
+    def step_world(self, actions: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One primitive call in every env (serially); ``(R̃, terminated, truncated, label
+        id)``, each ``[N]``."""
+        actions = np.asarray(actions, dtype=np.float64)
+        if actions.shape != (self.num_envs, prim.action_size()):
+            raise ValueError(f"expected primitive actions of shape "
+                             f"{(self.num_envs, prim.action_size())}, got {actions.shape}")
+        reward = np.empty(self.num_envs, dtype=np.float32)
+        for i in range(self.num_envs):
+            reward[i] = self._call(i, actions[i])
+        self.steps += 1
+        self.reward = reward
+        if self.dense_weight != 1.0:
+            reward = (reward * self.dense_weight).astype(np.float32)
+        return reward, self._never, self.steps >= self.episode_length, self.inner.labels
+
+    def _call(self, i: int, action: np.ndarray) -> float:
+        """Run one primitive in env ``i`` to its end (or to the control step that decides the
+        task); the summed raw R̃."""
+        name, params = prim.decode(action)
+        pos, rot = self.inner.eef_pose(i)
+        primitive = prim.Primitive(name, params, self.config, gripper=self._gripper[i],
+                                   start_rotation=rot, home_rotation=self._home[i])
+        total = 0.0
+        seen: list[int] = []
+        while True:
+            r, label = self.inner.step_env(i, primitive.action(pos, rot))
+            total += r
+            seen.append(label)
+            pos, rot = self.inner.eef_pose(i)
+            if primitive.finished(pos, rot):
+                break
+            if self.substep_hook is not None and self.substep_hook(i, label):
+                break  # this label decides the task: the task env progresses it as the step's
+        self._gripper[i] = primitive.gripper
+        self.substeps[i] += len(seen)
+        self.last_primitive[i] = name
+        self.last_substep_labels[i] = seen
+        return total
+
+    def observe(self, index: np.ndarray | None = None) -> np.ndarray:
+        return self.inner.observe(index)
+
+    def render(self, index: int = 0, caption: str = "") -> None:
+        return None
+
+    # ------------------------------------------------------------------ state access
+
+    def label(self, i: int) -> frozenset[str]:
+        return self.inner.label(i)
+
+    def object_pose(self, i: int, name: str) -> np.ndarray:
+        return self.inner.object_pose(i, name)
+
+    def set_object_pose(self, i: int, name: str, pos: Sequence[float],
+                        quat: Sequence[float] = (1.0, 0.0, 0.0, 0.0)) -> None:
+        self.inner.set_object_pose(i, name, pos, quat)
+
+    def eef_pose(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        return self.inner.eef_pose(i)
+
+    def close(self) -> None:
+        self.inner.close()

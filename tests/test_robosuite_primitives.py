@@ -1,0 +1,254 @@
+"""MAPLE-style behaviour primitives on the robosuite envs (real robosuite / MuJoCo): the action
+encoding and its errors, each primitive doing what it says, the task progressed with the label
+of every control step of a call, the env checker, and the options through the config.
+
+All but the encoding tests need the optional extra ``lotus-rl[robosuite]``."""
+
+from __future__ import annotations
+
+import importlib.util
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import lotus  # noqa: F401  (registers the ids)
+from lotus.envs.robosuite import primitives as prim
+from lotus.ltl.formula import TRUE
+from lotus.ltl.parser import parse
+from lotus.ltl.progression import progress
+
+HAVE_ROBOSUITE = importlib.util.find_spec("robosuite") is not None
+needs_robosuite = pytest.mark.skipif(not HAVE_ROBOSUITE,
+                                     reason="needs the extra lotus-rl[robosuite]")
+CONFIG = prim.PrimitiveConfig()
+K = len(prim.PRIMITIVES)
+
+
+def _up(height: float) -> np.ndarray:
+    return np.array([0.0, 0.0, height])
+
+
+def _yaw(rotation: np.ndarray) -> float:
+    """The heading of the gripper's x axis in the plane."""
+    return float(np.arctan2(rotation[1, 0], rotation[0, 0]))
+
+
+def _angle(a: float) -> float:
+    return float((a + np.pi) % (2 * np.pi) - np.pi)
+
+
+def make(num_envs: int | None = None, **options):
+    if num_envs is None:
+        return gym.make("lotus/Stack-v0", action_space="primitives", **options)
+    return gym.make_vec("lotus/Stack-v0", num_envs=num_envs,
+                        vectorization_mode="vector_entry_point", action_space="primitives",
+                        **options)
+
+
+def cube(world, i: int, which: str) -> np.ndarray:
+    env = world.envs[i]
+    return np.array(env.sim.data.body_xpos[getattr(env, f"cube{which}_body_id")])
+
+
+def grasp_action(position: np.ndarray, yaw: float = 0.0) -> np.ndarray:
+    return prim.encode("grasp", [*CONFIG.parameters(position), yaw])
+
+
+def reach_action(position: np.ndarray) -> np.ndarray:
+    return prim.encode("reach", CONFIG.parameters(position))
+
+
+# --------------------------------------------------------------------------- encoding
+
+
+def test_an_action_is_scores_then_shared_parameters_and_bad_ones_say_why() -> None:
+    assert prim.action_size() == K + prim.PARAM_DIM == 5 + 7
+    for name in prim.PRIMITIVES:
+        params = np.linspace(-0.9, 0.9, prim.PARAM_DIMS[name])
+        decoded, got = prim.decode(prim.encode(name, params))
+        assert decoded == name and np.allclose(got, params)
+    action = np.zeros(prim.action_size())
+    action[:K] = [0.1, 0.3, 0.2, -1.0, 0.29]  # the highest score wins, whatever its sign
+    action[K:] = [2.0, -3.0, 0.5, 9.0, 0, 0, 0]  # out of range: clipped, extras ignored
+    name, params = prim.decode(action)
+    assert name == "reach" and params.tolist() == [1.0, -1.0, 0.5]
+    with pytest.raises(ValueError, match="12 numbers"):
+        prim.decode(np.zeros(7))
+    with pytest.raises(ValueError, match="finite"):
+        prim.decode(np.full(prim.action_size(), np.nan))
+    with pytest.raises(ValueError, match="unknown primitive 'lift'"):
+        prim.encode("lift")
+    with pytest.raises(ValueError, match="reach takes 3 parameters, got 2"):
+        prim.encode("reach", [0.0, 0.0])
+    # Parameters span the workspace box; parameters() inverts position().
+    assert np.allclose(CONFIG.position(-np.ones(3)), CONFIG.workspace_low)
+    assert np.allclose(CONFIG.position(np.ones(3)), CONFIG.workspace_high)
+    point = np.array([0.05, -0.1, 0.9])
+    assert np.allclose(CONFIG.position(CONFIG.parameters(point)), point)
+
+
+def test_rotation_error_is_the_axis_angle_between_two_rotations() -> None:
+    home = np.diag([1.0, -1.0, -1.0])  # the gripper pointing down
+    goal = prim.yaw_rotation(0.4) @ home
+    assert np.allclose(prim.rotation_error(goal, home), [0, 0, 0.4])
+    assert np.allclose(prim.rotation_error(home, home), 0.0)
+
+
+# --------------------------------------------------------------------------- the env
+
+
+@needs_robosuite
+def test_the_primitive_env_has_its_spaces_and_passes_the_checker() -> None:
+    env = make()
+    obs, info = env.reset(seed=0)
+    assert env.action_space.shape == (12,) and env.action_space.dtype == np.float32
+    assert obs["obs"].shape == (73,)  # the OSC env's observation
+    assert info["formula"] == parse("F (cube_grasped & F (cube_lifted & F cube_stacked))")
+    with pytest.raises(ValueError, match=r"shape \(12,\)"):
+        env.step(np.zeros(7, dtype=np.float32))
+    bad = prim.encode("open")
+    bad[0] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        env.step(bad)
+    with warnings.catch_warnings():  # the observation Box is unbounded
+        warnings.simplefilter("ignore")
+        from gymnasium.utils.env_checker import check_env
+
+        check_env(env.unwrapped, skip_render_check=True)
+
+
+@needs_robosuite
+def test_reach_ends_within_its_threshold_of_the_target() -> None:
+    env = make()
+    env.reset(seed=1)
+    world = env.unwrapped.world
+    for target in ([0.0, 0.1, 0.9], [-0.15, -0.1, 0.85], [0.1, 0.05, 0.93]):
+        env.step(reach_action(np.array(target)))
+        pos, _ = world.eef_pose(0)
+        substeps = len(world.last_substep_labels[0])
+        assert np.linalg.norm(pos - target) < CONFIG.reach_threshold, (target, pos)
+        assert substeps < CONFIG.max_substeps["reach"]  # it got there, not the step limit
+    # An atomic call is one control step of the OSC action it carries.
+    before = world.substeps[0]
+    env.step(prim.encode("atomic", [0, 0, 1, 0, 0, 0, -1]))
+    assert world.substeps[0] == before + 1 and world.last_primitive[0] == "atomic"
+
+
+@needs_robosuite
+def test_grasp_turns_the_gripper_and_grasps_cube_a_and_open_releases_it() -> None:
+    env = make()
+    env.reset(seed=2)
+    world = env.unwrapped.world
+    env.step(prim.encode("atomic", [0, 0, 0, 0, 0, 0, -1]))  # let the cubes land
+    home = _yaw(world.eef_pose(0)[1])
+    a = cube(world, 0, "A")
+    _, _, _, _, info = env.step(grasp_action(a, yaw=0.3))
+    assert "cube_grasped" in info["label"]
+    assert info["formula"] == parse("F (cube_lifted & F cube_stacked)")
+    turned = _angle(_yaw(world.eef_pose(0)[1]) - home)
+    assert turned == pytest.approx(0.3 * prim.YAW_RANGE, abs=CONFIG.yaw_threshold)
+    # Reach keeps the fingers closed: the cube comes along.
+    env.step(reach_action(a + _up(0.1)))
+    assert {"cube_grasped", "cube_lifted"} <= env.unwrapped.label()
+    _, _, _, _, info = env.step(prim.encode("open"))
+    assert "cube_grasped" not in info["label"]
+
+
+@needs_robosuite
+def test_push_moves_the_cube_along_the_delta() -> None:
+    env = make()
+    env.reset(seed=3)
+    world = env.unwrapped.world
+    env.step(prim.encode("atomic", [0, 0, 0, 0, 0, 0, -1]))
+    a = cube(world, 0, "A")
+    start = a - np.array([0.06, 0.0, 0.0])  # behind the cube (towards the robot), its height
+    delta = np.array([0.8, 0.0, 0.0])  # 0.8 x 0.15 m = 12 cm forward
+    env.step(prim.encode("push", [*CONFIG.parameters(start), 0.0, *delta]))
+    moved = cube(world, 0, "A") - a
+    assert moved[0] > 0.03 and abs(moved[1]) < 0.03  # pushed forward, not sideways
+    pos, _ = world.eef_pose(0)
+    end = start + delta * np.asarray(CONFIG.push_scale)
+    assert np.linalg.norm(pos - end) < CONFIG.reach_threshold
+
+
+@needs_robosuite
+def test_grasp_reach_open_stacks_the_cube_in_every_env_of_a_batch() -> None:
+    """Three primitive calls make φ_stack TRUE on the real simulation; the release decides the
+    task part-way through its control steps, and the call stops there."""
+    envs = make(num_envs=2)
+    envs.reset(seed=4)
+    world = envs.world
+    envs.step(np.stack([prim.encode("atomic", [0, 0, 0, 0, 0, 0, -1])] * 2))
+    actions = np.stack([grasp_action(cube(world, i, "A")) for i in range(2)])
+    _, _, terminated, _, info = envs.step(actions)
+    assert not terminated.any()
+    assert all("cube_grasped" in envs.label_sets[label] for label in info["label"])
+    # A's centre 4.5 cm over B's: its bottom ~ half a centimetre above B's top.
+    actions = np.stack([reach_action(cube(world, i, "B") + _up(0.045)) for i in range(2)])
+    envs.step(actions)
+    _, reward, terminated, _, info = envs.step(np.stack([prim.encode("open")] * 2))
+    assert terminated.all() and info["success"].all()
+    assert all("cube_stacked" in envs.label_sets[label] for label in info["label"])
+    for i in range(2):
+        calls = world.last_substep_labels[i]
+        assert len(calls) < prim.OPEN_STEPS  # stopped at the control step that decided it
+        assert reward[i] >= 1.0  # r_φ + the release's Σ R̃ (the world has reset since)
+        assert info["episode_length"][i] == 4
+
+
+@needs_robosuite
+def test_a_label_that_holds_only_inside_a_call_still_progresses_the_task() -> None:
+    """Scripted labels per control step (the labelling replaced): `cube_grasped` holds at the
+    2nd control step of a reach only; the formula is progressed with it all the same, and a
+    label that decides the task at the 5th stops the call there and pays r_φ once."""
+    env = make()
+    _, info = env.reset(seed=5)
+    phi = info["formula"]
+    world = env.unwrapped.world
+    script = iter([(False, False, False, False), (True, False, False, False)]
+                  + [(False, False, False, False)] * 200)
+    world.inner._labelling = lambda _env: next(script)
+    far = np.array([0.1, 0.2, 0.85])  # many control steps away
+    _, reward, terminated, _, info = env.step(reach_action(far))
+    seen = [world.label_sets[label] for label in world.last_substep_labels[0]]
+    assert len(seen) > 5 and seen[1] == {"cube_grasped"} and info["label"] == frozenset()
+    assert info["formula"] == parse("F (cube_lifted & F cube_stacked)")
+    expected = phi
+    for label in seen:
+        expected = progress(expected, label)
+    assert info["formula"] == expected and not terminated
+    assert reward == pytest.approx(float(world.reward[0]))  # Σ R̃ of the call's steps
+    # lifted at the 2nd control step, stacked at the 4th: TRUE there, the call stops.
+    script = iter([(True, False, False, False), (True, True, False, False),
+                   (False, True, False, False), (False, True, True, True)]
+                  + [(False, False, False, False)] * 200)
+    world.inner._labelling = lambda _env: next(script)
+    _, reward, terminated, _, info = env.step(reach_action(np.array([-0.2, -0.2, 0.85])))
+    assert len(world.last_substep_labels[0]) == 4
+    assert terminated and info["success"] and info["formula"] is TRUE
+    assert reward == pytest.approx(float(world.reward[0]) + 1.0)
+
+
+# --------------------------------------------------------------------------- options
+
+
+@needs_robosuite
+def test_options_reach_the_factories_through_the_config() -> None:
+    from lotus.experiments.config import resolve
+    from lotus.experiments.factories import make_env
+
+    cfg = resolve(overrides=["env.name=stack", "env.num_envs=1",
+                             "env.options.action_space=primitives",
+                             "env.options.primitive_episode_length=2"])
+    envs = make_env(cfg, seed=0)
+    assert envs.single_action_space.shape == (12,)
+    opened = np.stack([prim.encode("open")])
+    assert not envs.step(opened)[3].any()
+    _, _, _, truncated, info = envs.step(opened)  # the 2nd call ends the episode
+    assert truncated.all() and info["timeout"].all() and info["episode_length"][0] == 2
+    with pytest.raises(ValueError, match="primitive_episode_length"):
+        make(episode_length=10)
+    with pytest.raises(ValueError, match="unknown action_space 'skills'"):
+        gym.make("lotus/Stack-v0", action_space="skills")
