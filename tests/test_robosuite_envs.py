@@ -29,9 +29,10 @@ HAVE_ROBOSUITE = importlib.util.find_spec("robosuite") is not None
 needs_robosuite = pytest.mark.skipif(not HAVE_ROBOSUITE,
                                      reason="needs the extra lotus-rl[robosuite]")
 IDS = {"stack": "lotus/Stack-v0", "cleanup": "lotus/Cleanup-v0",
-       "nut_assembly": "lotus/NutAssembly-v0"}
+       "nut_assembly": "lotus/NutAssembly-v0", "peg_insertion": "lotus/PegInsertion-v0"}
 # robot0_proprio-state (50) + object-state of each task.
-OBS_SIZE = {"stack": 50 + 23, "cleanup": 50 + 26, "nut_assembly": 50 + 14}
+OBS_SIZE = {"stack": 50 + 23, "cleanup": 50 + 26, "nut_assembly": 50 + 14,
+            "peg_insertion": 50 + 16}
 ZERO = np.zeros(7, dtype=np.float32)
 
 
@@ -148,6 +149,72 @@ def test_nut_on_its_peg_is_inserted() -> None:
     e.sim.data.set_joint_qpos(joint, np.array([peg[0], peg[1], 0.95, 1, 0, 0, 0]))
     e.sim.forward()
     assert lab.nut_labels(e)[1:] == (True, True, False)  # lifted, aligned, not inserted
+
+
+def _tilt_about_x(angle: float) -> list[float]:
+    return [float(np.cos(angle / 2)), float(np.sin(angle / 2)), 0.0, 0.0]
+
+
+@needs_robosuite
+def test_peg_labels_follow_the_peg_pose_at_the_documented_thresholds() -> None:
+    from lotus.envs.robosuite.peg_insertion import HOLE_DEPTH, PEG_HALF
+
+    env = gym.make("lotus/PegInsertion-v0")
+    env.reset(seed=0)
+    settle(env)
+    world = env.unwrapped.world
+    e = world.envs[0]
+    assert world.label(0) == frozenset()  # standing on the table
+    assert e.peg_axis[2] > 0.999 and e.peg_bottom[2] == pytest.approx(0.8, abs=0.002)
+    hole = e.hole_pos
+    half = PEG_HALF[2]
+    high = 0.8 + lab.PEG_LIFT_HEIGHT + 0.01 + half  # centre height with the bottom lifted
+    # Lifted far from the hole; the lift threshold on the peg's bottom.
+    world.set_object_pose(0, "peg", [0.05, 0.05, high])
+    assert world.label(0) == {"peg_lifted"}
+    world.set_object_pose(0, "peg", [0.05, 0.05, 0.8 + lab.PEG_LIFT_HEIGHT - 0.002 + half])
+    assert world.label(0) == frozenset()
+    # Over the hole, upright: aligned within 1 cm of its axis, not at 1.5 cm, not tilted 30°.
+    world.set_object_pose(0, "peg", [hole[0] + 0.006, hole[1], high])
+    assert world.label(0) == {"peg_lifted", "peg_aligned"}
+    world.set_object_pose(0, "peg", [hole[0] + 0.015, hole[1], high])
+    assert world.label(0) == {"peg_lifted"}
+    world.set_object_pose(0, "peg", [hole[0], hole[1], high], _tilt_about_x(np.pi / 6))
+    assert world.label(0) == {"peg_lifted"}
+    # Part-way down the hole: inserted once its bottom is 2 cm below the rim.
+    rim = hole[2] + HOLE_DEPTH
+    world.set_object_pose(0, "peg", [hole[0], hole[1], rim - lab.INSERT_DEPTH + 0.003 + half])
+    assert world.label(0) == frozenset()
+    world.set_object_pose(0, "peg", [hole[0], hole[1], rim - lab.INSERT_DEPTH - 0.003 + half])
+    assert world.label(0) == {"peg_inserted"}
+    # Seated on the table inside the hole; it stays there under physics.
+    world.set_object_pose(0, "peg", [hole[0] + 0.003, hole[1], 0.8 + half + 0.001])
+    assert world.label(0) == {"peg_inserted"}
+    settle(env, 5)
+    assert world.label(0) == {"peg_inserted"} and e._check_success()
+    assert e.reward() == pytest.approx(1.0)
+    # Beside the hole, on the table: not inserted (the axis is outside the opening).
+    assert not lab.peg_labels(e)[1]
+    world.set_object_pose(0, "peg", [hole[0] + 0.1, hole[1], 0.8 + half + 0.001])
+    assert world.label(0) == frozenset() and 0.0 <= e.reward() < 0.1
+
+
+@needs_robosuite
+def test_peg_task_progresses_on_the_peg_poses_and_pays_eq1() -> None:
+    env = gym.make("lotus/PegInsertion-v0", task="F (peg_aligned & F peg_inserted)")
+    env.reset(seed=1)
+    settle(env)
+    world = env.unwrapped.world
+    hole = world.envs[0].hole_pos
+    world.set_object_pose(0, "peg", [hole[0], hole[1], 0.95])
+    _, reward, terminated, _, info = env.step(ZERO)
+    assert "peg_aligned" in info["label"] and info["formula"] == parse("F peg_inserted")
+    assert not terminated
+    world.set_object_pose(0, "peg", [hole[0], hole[1], 0.8 + 0.05 + 0.001])
+    _, reward, terminated, _, info = env.step(ZERO)
+    assert terminated and info["success"] and info["formula"] is TRUE
+    assert reward == pytest.approx(float(world.reward[0]) + 1.0)
+    assert float(world.reward[0]) == pytest.approx(1.0)  # R̃: inserted is the top stage
 
 
 # --------------------------------------------------------------------------- tasks and rewards

@@ -252,3 +252,34 @@ def test_options_reach_the_factories_through_the_config() -> None:
         make(episode_length=10)
     with pytest.raises(ValueError, match="unknown action_space 'skills'"):
         gym.make("lotus/Stack-v0", action_space="skills")
+
+
+@needs_robosuite
+def test_grasp_and_two_reaches_insert_the_peg_through_labels_seen_inside_the_calls() -> None:
+    """PegInsertion on the real simulation: grasp the peg (turned to its yaw), reach over the
+    hole, reach down into it: φ_peg is TRUE. `peg_aligned` holds only at control steps inside
+    the last reach, never at a call's end, and the task still went through it. The reach
+    threshold is tightened to 4 mm: MAPLE's 2 cm is more than the hole's 7 mm clearance."""
+    env = gym.make("lotus/PegInsertion-v0", action_space="primitives",
+                   primitive_config=prim.PrimitiveConfig(reach_threshold=0.004))
+    _, info = env.reset(seed=0)
+    world = env.unwrapped.world
+    e = world.envs[0]
+    config = world.config
+    env.step(prim.encode("atomic", [0, 0, 0, 0, 0, 0, -1]))
+    peg_yaw = _yaw(np.array(e.sim.data.body_xmat[e.peg_body_id]).reshape(3, 3))
+    grasp = [*config.parameters(e.peg_pos + _up(0.03)), peg_yaw / prim.YAW_RANGE]
+    calls = [prim.encode("grasp", grasp),
+             prim.encode("reach", config.parameters(e.hole_pos + _up(0.15))),
+             prim.encode("reach", config.parameters(e.hole_pos + _up(0.09)))]
+    ends, inside = [], []
+    for action in calls:
+        _, reward, terminated, _, info = env.step(action)
+        ends.append(info["label"])
+        inside += [world.label_sets[label] for label in world.last_substep_labels[0]]
+    assert "peg_grasped" in ends[0]
+    assert terminated and info["success"] and info["formula"] is TRUE
+    assert "peg_inserted" in info["label"] and e._check_success()
+    assert not any("peg_aligned" in end for end in ends)
+    assert any("peg_aligned" in label for label in inside)
+    assert reward == pytest.approx(float(world.reward[0]) + 1.0)

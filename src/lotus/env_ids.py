@@ -14,8 +14,8 @@ The factories and their keyword arguments are described in :mod:`lotus.envs.regi
 (LetterWorld, LTL bootcamp), :mod:`lotus.envs.zones.registration` (ZoneEnv) and
 :mod:`lotus.envs.dexart.registration` (the DexArt-like Toilet, Trashcan, Faucet, Dispenser),
 :mod:`lotus.envs.adroit.registration` (gymnasium-robotics' AdroitHandDoor as a TL-MDP)
-and :mod:`lotus.envs.robosuite.registration` (Stack, Cleanup, NutAssembly; robosuite is the
-optional extra ``lotus-rl[robosuite]``).
+and :mod:`lotus.envs.robosuite.registration` (Stack, Cleanup, NutAssembly, PegInsertion;
+robosuite is the optional extra ``lotus-rl[robosuite]``).
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ ROBOSUITE_ENV_IDS: dict[str, dict[str, str]] = {
     f"lotus/{camel}-v0": {"entry_point": f"{_ROBOSUITE}:make_{name}_task",
                           "vector_entry_point": f"{_ROBOSUITE}:make_{name}_task_vec"}
     for name, camel in (("stack", "Stack"), ("cleanup", "Cleanup"),
-                        ("nut_assembly", "NutAssembly"))
+                        ("nut_assembly", "NutAssembly"), ("peg_insertion", "PegInsertion"))
 }
 ENV_IDS: dict[str, dict[str, str]] = {**GRID_ENV_IDS, **ZONE_ENV_IDS, **DEXART_ENV_IDS,
                                       **ADROIT_ENV_IDS, **ROBOSUITE_ENV_IDS}

@@ -470,6 +470,7 @@ ENV_PRESETS: dict[str, dict[str, Any]] = {
     "stack": {"env": {"tasks": "F (cube_grasped & F (cube_lifted & F cube_stacked))"}},
     "cleanup": {"env": {"tasks": "F (push_jellobox & F pnp_spamcan)"}},
     "nut_assembly": {"env": {"tasks": "F (nut_grasped & F (nut_aligned & F nut_inserted))"}},
+    "peg_insertion": {"env": {"tasks": "F (peg_grasped & F (peg_aligned & F peg_inserted))"}},
 }
 
 

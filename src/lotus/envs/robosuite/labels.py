@@ -40,6 +40,19 @@ round peg):
 
 ``φ_nut = F (nut_grasped & F (nut_aligned & F nut_inserted))``.
 
+**PegInsertion** (ours, :mod:`lotus.envs.robosuite.peg_insertion`: a 3 x 3 x 10 cm peg into a
+vertical square hole, 4 cm deep, with 7 mm of clearance a side):
+
+- ``peg_grasped``: the gripper grasps the peg;
+- ``peg_lifted``: the peg's bottom more than ``PEG_LIFT_HEIGHT`` = 0.05 m above the table top
+  (clear of the hole's 4 cm frame);
+- ``peg_aligned``: lifted, upright (its axis within MAPLE's cos > ``UPRIGHT_COS`` = 0.95 of the
+  vertical) and its axis within ``PEG_ALIGN_DISTANCE`` = 0.01 m of the hole's in the plane;
+- ``peg_inserted``: upright, its axis inside the hole's opening (within the opening's half-side
+  0.022 m in x and in y) and its bottom at least ``INSERT_DEPTH`` = 0.02 m below the hole's rim.
+
+``φ_peg = F (peg_grasped & F (peg_aligned & F peg_inserted))``.
+
 Label ids are bit masks over a task's propositions in the order listed (bit 0 first);
 ``label_sets(task)`` gives the propositions of every id.
 """
@@ -81,6 +94,12 @@ def on_peg(pos: np.ndarray, peg_pos: np.ndarray) -> bool:
                 and pos[2] < TABLE_HEIGHT + ON_PEG_HEIGHT)
 
 
+PEG_LIFT_HEIGHT = 0.05  # m, the peg's bottom above the table top
+UPRIGHT_COS = 0.95  # MAPLE's peg-in-hole angle test
+PEG_ALIGN_DISTANCE = 0.01  # m in the plane
+INSERT_DEPTH = 0.02  # m below the hole's rim
+
+
 def _grasped(env: Any, obj: Any) -> bool:
     return bool(env._check_grasp(gripper=env.robots[0].gripper, object_geoms=obj))
 
@@ -114,6 +133,20 @@ def nut_labels(env: Any) -> tuple[bool, ...]:
     return _grasped(env, nut), lifted, lifted and near, on_peg(pos, peg)
 
 
+def peg_labels(env: Any) -> tuple[bool, ...]:
+    """``(peg_grasped, peg_lifted, peg_aligned, peg_inserted)`` of our PegInsertion env."""
+    from lotus.envs.robosuite.peg_insertion import HOLE_DEPTH, HOLE_HALF
+
+    bottom, hole = env.peg_bottom, env.hole_pos
+    upright = bool(env.peg_axis[2] > UPRIGHT_COS)
+    offset = env.peg_pos[:2] - hole[:2]  # the axis through the peg's centre, upright
+    lifted = bool(bottom[2] > env.table_offset[2] + PEG_LIFT_HEIGHT)
+    aligned = lifted and upright and bool(np.linalg.norm(offset) < PEG_ALIGN_DISTANCE)
+    inside = bool(np.all(np.abs(offset) < HOLE_HALF))
+    inserted = upright and inside and bool(bottom[2] < hole[2] + HOLE_DEPTH - INSERT_DEPTH)
+    return _grasped(env, env.peg), lifted, aligned, inserted
+
+
 @dataclass(frozen=True)
 class ManipulationTask:
     """One robosuite task: the env class, its propositions, labelling and default formula."""
@@ -140,6 +173,10 @@ TASKS: dict[str, ManipulationTask] = {
         "nut_assembly", "NutAssemblyRound",
         ("nut_grasped", "nut_lifted", "nut_aligned", "nut_inserted"),
         "F (nut_grasped & F (nut_aligned & F nut_inserted))", nut_labels, settle_steps=5),
+    "peg_insertion": ManipulationTask(
+        "peg_insertion", "PegInsertion",
+        ("peg_grasped", "peg_lifted", "peg_aligned", "peg_inserted"),
+        "F (peg_grasped & F (peg_aligned & F peg_inserted))", peg_labels),
 }
 
 

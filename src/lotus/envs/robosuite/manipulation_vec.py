@@ -16,7 +16,7 @@ Observation ``float32[D]``: robosuite's low-dimensional state, ``robot0_proprio-
 Panda's joint positions as angles, sines and cosines, velocities and accelerations, the
 end-effector position and orientation, the gripper's finger positions and velocities: 50 numbers)
 followed by ``object-state`` (the task's object positions, orientations and relative vectors:
-Stack 23, Cleanup 26, NutAssembly 14). No camera images.
+Stack 23, Cleanup 26, NutAssembly 14, PegInsertion 16). No camera images.
 
 Reward: robosuite's dense (shaped) reward of the task, normalised to [0, 1] by robosuite
 (``reward_scale=1``), times ``dense_reward``; this is the R̃ that the TL-MDP adds the task
@@ -29,6 +29,7 @@ deterministic from there.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Sequence
 from typing import Any
 
@@ -43,6 +44,9 @@ METADATA: dict[str, Any] = {"render_modes": [], "render_fps": 20}
 EPISODE_LENGTH = 500
 ROBOT = "Panda"
 _OBS_KEYS = ("robot0_proprio-state", "object-state")
+# The tasks robosuite 1.5 lacks, written here on its API: class name -> module.
+_OUR_TASKS = {"Cleanup": "lotus.envs.robosuite.cleanup",
+              "PegInsertion": "lotus.envs.robosuite.peg_insertion"}
 
 
 def _seed_samplers(sampler: Any, rng: np.random.Generator) -> None:
@@ -54,12 +58,13 @@ def _seed_samplers(sampler: Any, rng: np.random.Generator) -> None:
 
 
 def make_suite_env(task: str, *, control_freq: float = 20, **kwargs: Any) -> Any:
-    """One robosuite env of ``task`` (``stack``, ``cleanup``, ``nut_assembly``) as these worlds
+    """One robosuite env of ``task`` (``stack``, ``cleanup``, ``nut_assembly``,
+    ``peg_insertion``) as these worlds
     run it: Panda, default OSC controller, dense reward, object state, no rendering."""
     suite = import_robosuite()
     info = lab.task_info(task)
-    if info.env_class == "Cleanup":
-        import lotus.envs.robosuite.cleanup  # noqa: F401  (registers Cleanup with robosuite)
+    if info.env_class in _OUR_TASKS:  # importing the module registers the class with robosuite
+        importlib.import_module(_OUR_TASKS[info.env_class])
     options = {"robots": ROBOT, "has_renderer": False, "has_offscreen_renderer": False,
                "use_camera_obs": False, "use_object_obs": True, "reward_shaping": True,
                "reward_scale": 1.0, "ignore_done": True, "hard_reset": False,

@@ -5,7 +5,7 @@ robosuite (the optional extra ``lotus-rl[robosuite]``) and no MuJoCo.
 ``lotus/Stack-v0``          a robosuite task as a TL-MDP (single; batched with
 ``lotus/Cleanup-v0``        ``gymnasium.make_vec(..., vectorization_mode=
 ``lotus/NutAssembly-v0``    "vector_entry_point")``, a
-                            :class:`~lotus.envs.vec_task.VecTaskEnv`, the envs
+``lotus/PegInsertion-v0``   :class:`~lotus.envs.vec_task.VecTaskEnv`, the envs
                             stepped serially)
 ==========================  =====================================================
 
@@ -18,8 +18,8 @@ env with MAPLE-style behaviour primitives
 calls, default 150) in place of ``episode_length``. Without robosuite installed, making one raises
 :class:`~lotus.envs.robosuite.suite.RobosuiteMissing`, which names the extra.
 
-The training config names them ``stack``, ``cleanup``, ``nut_assembly`` (``lotus train --env
-cleanup``; :data:`FACTORIES`, :data:`VEC_FACTORIES`).
+The training config names them ``stack``, ``cleanup``, ``nut_assembly``, ``peg_insertion``
+(``lotus train --env cleanup``; :data:`FACTORIES`, :data:`VEC_FACTORIES`).
 """
 
 from __future__ import annotations
@@ -94,15 +94,17 @@ _bound = partial(bound_task_factories, make_robosuite_task,
 make_stack_task, make_stack_task_vec = _bound("stack", "lotus/Stack-v0")
 make_cleanup_task, make_cleanup_task_vec = _bound("cleanup", "lotus/Cleanup-v0")
 make_nut_assembly_task, make_nut_assembly_task_vec = _bound("nut_assembly", "lotus/NutAssembly-v0")
+make_peg_insertion_task, make_peg_insertion_task_vec = _bound("peg_insertion",
+                                                              "lotus/PegInsertion-v0")
 
 # Config names (``env.name``) -> factories, for lotus.experiments.factories.
 FACTORIES: dict[str, Callable[..., Any]] = {
     "stack": make_stack_task, "cleanup": make_cleanup_task,
-    "nut_assembly": make_nut_assembly_task,
+    "nut_assembly": make_nut_assembly_task, "peg_insertion": make_peg_insertion_task,
 }
 VEC_FACTORIES: dict[str, Callable[..., Any]] = {
     "stack": make_stack_task_vec, "cleanup": make_cleanup_task_vec,
-    "nut_assembly": make_nut_assembly_task_vec,
+    "nut_assembly": make_nut_assembly_task_vec, "peg_insertion": make_peg_insertion_task_vec,
 }
 
 
