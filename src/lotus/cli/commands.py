@@ -81,7 +81,8 @@ def _eval_parser() -> argparse.ArgumentParser:
                    help="environment option over the training ones, e.g. timeout=500 for the "
                    "long tasks (Long_25_35); repeatable")
     p.add_argument("--record", default=None, metavar="OUT.gif",
-                   help="also write a few rendered episodes with the task as it progresses")
+                   help="also write a few rendered episodes with the task as it progresses "
+                   "(MuJoCo envs without offscreen GL: a plot of joint angles and positions)")
     p.add_argument("--record-episodes", type=int, default=3)
     return p
 
@@ -96,6 +97,10 @@ def eval_main(argv: Sequence[str]) -> int:
     args = _eval_parser().parse_args(list(argv))
     if args.episodes <= 0:
         raise ValueError(f"--episodes: expected a positive integer, got {args.episodes}")
+    if args.record:
+        from lotus.envs.offscreen import prefer_headless_gl
+
+        prefer_headless_gl()  # before loading the run imports MuJoCo
     trained = load(args.run_dir, device=args.device,
                    sample_at_eval=True if args.sample_at_eval else None)
     configure_torch(trained.config)

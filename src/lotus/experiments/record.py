@@ -1,15 +1,28 @@
-"""Write a few rendered episodes (the task shown as it progresses) to a GIF or video."""
+"""Write a few episodes to a GIF or video: rendered frames (the task shown as it progresses), or,
+where the env cannot render here, a plot of what its ``trace()`` gives.
+
+An env takes part in the fallback by having a ``trace()`` method (the MuJoCo hand envs: joint
+angles, palm and handle positions, the object's joint); its ``render()`` raising
+:class:`~lotus.envs.offscreen.RenderUnavailable` is the signal. Rendering is tried first, so
+where offscreen GL works (``MUJOCO_GL=egl``) the same command writes frames.
+"""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
 
+from lotus.envs.offscreen import RenderUnavailable
+from lotus.envs.trace_plot import EpisodeTrace, trace_image
 from lotus.experiments.config import Config
 from lotus.experiments.factories import make_single_env
 from lotus.rl.agent import Agent, TaskEmbeddingCache
+
+_IMAGE_SUFFIXES = (".png", ".gif", ".jpg", ".jpeg")
 
 
 def _pad(frames: list[np.ndarray]) -> list[np.ndarray]:
@@ -24,25 +37,58 @@ def _pad(frames: list[np.ndarray]) -> list[np.ndarray]:
     return out
 
 
+def _outcome(info: dict[str, Any]) -> str:
+    for key in ("success", "violation", "timeout"):
+        if info.get(key):
+            return key
+    return "truncated"
+
+
+def _renders(env: Any, name: str, frames: bool | None, seed: int) -> bool:
+    """Whether to record frames (True) or the trace plot (False), as ``frames`` asks
+    (``None``: frames if the env renders here, said on stderr when it does not)."""
+    traceable = callable(getattr(env.unwrapped, "trace", None))
+    if frames is False:
+        if not traceable:
+            raise ValueError(f"--record: environment {name!r} has no trace() to plot")
+        return False
+    env.reset(seed=seed)
+    try:
+        frame = env.render()
+    except RenderUnavailable as error:
+        if frames or not traceable:
+            raise
+        print(f"--record: {error}. Writing a plot of the recorded episodes' joint angles, "
+              "hand and object positions and propositions instead of frames.", file=sys.stderr)
+        return False
+    if not isinstance(frame, np.ndarray):
+        raise ValueError(f"--record: environment {name!r} does not render rgb_array frames")
+    return True
+
+
 def record(agent: Agent, cfg: Config, path: str | Path, tasks: str | None = None,
            episodes: int = 3, seed: int = 0, deterministic: bool = False,
-           fps: int = 4) -> Path:
-    """Render ``episodes`` episodes (``render_mode="rgb_array"``, the current task as the caption)
-    into ``path`` (``.gif``; other suffixes go to imageio's writers)."""
+           fps: int = 4, frames: bool | None = None) -> Path:
+    """Record ``episodes`` episodes into ``path`` (``.gif``; other suffixes go to imageio's
+    writers): rendered frames (``render_mode="rgb_array"``, the current task as the caption),
+    or one image plotting the env's ``trace()`` where it cannot render. ``frames``: True
+    insists on frames, False on the plot, None (default) tries frames first."""
     import imageio.v2 as imageio
 
     env = make_single_env(cfg, tasks=tasks, render_mode="rgb_array")
+    rendered = _renders(env, cfg.env.name, frames, seed)
     cache = TaskEmbeddingCache(agent)
     torch.manual_seed(seed)
-    frames: list[np.ndarray] = []
+    images: list[np.ndarray] = []
+    traces: list[EpisodeTrace] = []
     for episode in range(episodes):
         # A single (not auto-resetting) env, so the state that ends the episode is drawn too.
-        obs, _ = env.reset(seed=seed + episode)
-        frame = env.render()
-        if not isinstance(frame, np.ndarray):
-            raise ValueError(f"--record: environment {cfg.env.name!r} does not render rgb_array "
-                             "frames")
-        frames.append(frame)
+        obs, info = env.reset(seed=seed + episode)
+        trace = EpisodeTrace(str(info.get("formula", "")))
+        if rendered:
+            images.append(np.asarray(env.render()))
+        else:
+            trace.add(env.unwrapped.trace(), frozenset(info.get("label", ())))
         done = False
         while not done:
             cache.hold(np.asarray([obs["task"]]))
@@ -50,15 +96,29 @@ def record(agent: Agent, cfg: Config, path: str | Path, tasks: str | None = None
                                deterministic=deterministic, cache=cache)[0]
             if agent.continuous:
                 action = np.clip(action, agent.action_space.low, agent.action_space.high)
-            obs, _, terminated, truncated, _ = env.step(action)
-            frames.append(np.asarray(env.render()))
+            obs, _, terminated, truncated, info = env.step(action)
+            if rendered:
+                images.append(np.asarray(env.render()))
+            else:
+                trace.add(env.unwrapped.trace(), frozenset(info.get("label", ())))
             done = terminated or truncated
-        frames.extend([frames[-1]] * fps)  # hold the outcome for a second
+        trace.outcome = _outcome(info)
+        traces.append(trace)
+        if rendered:
+            images.extend([images[-1]] * fps)  # hold the outcome for a second
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    frames = _pad(frames)
+    if not rendered:
+        image = trace_image(traces, tuple(env.unwrapped.propositions),
+                            f"{cfg.env.name}: {cfg.encoder.name}, {episodes} episode(s)")
+        if path.suffix.lower() in _IMAGE_SUFFIXES:
+            imageio.imwrite(path, image)
+        else:
+            imageio.mimsave(path, [image], fps=1)
+        return path
+    images = _pad(images)
     if path.suffix.lower() == ".gif":
-        imageio.mimsave(path, frames, duration=1000 / fps, loop=0)
+        imageio.mimsave(path, images, duration=1000 / fps, loop=0)
     else:
-        imageio.mimsave(path, frames, fps=fps)
+        imageio.mimsave(path, images, fps=fps)
     return path

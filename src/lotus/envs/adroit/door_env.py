@@ -33,5 +33,9 @@ class AdroitDoorEnv(BatchOfOneEnv):
         self.world.set_state(0, hinge=hinge, latch=latch, qpos=qpos)
         return self.world.observe()[0]
 
+    def trace(self) -> dict[str, dict[str, np.ndarray]]:
+        """What ``--record`` plots where it cannot render (see :meth:`AdroitDoorVec.trace`)."""
+        return self.world.trace(0)
+
     def close(self) -> None:
         self.world.close()

@@ -30,6 +30,7 @@ from gymnasium import spaces
 from lotus.envs.adroit import labels as lab
 from lotus.envs.adroit.package import door_env_class
 from lotus.envs.dexart.scene import HAND_PARTS
+from lotus.envs.offscreen import unavailable
 from lotus.envs.worlds import (
     check_num_envs,
     check_render_mode,
@@ -141,11 +142,31 @@ class AdroitDoorVec:
         return observe_rows(self.obs, index)
 
     def render(self, index: int = 0, caption: str = "") -> np.ndarray | None:
-        """An RGB frame of env ``index`` from the wrapped env's renderer (needs offscreen GL).
-        The caption is not drawn."""
+        """An RGB frame of env ``index`` from the wrapped env's renderer (needs offscreen GL;
+        raises :class:`~lotus.envs.offscreen.RenderUnavailable` without). The caption is not
+        drawn."""
         if self.render_mode is None:
             return None
-        return self.envs[index].render()
+        try:
+            return self.envs[index].render()
+        except Exception as error:  # no GL context: the type depends on the back end
+            raise unavailable(error) from error
+
+    def trace(self, index: int = 0) -> dict[str, dict[str, np.ndarray]]:
+        """What ``--record`` plots where it cannot render (:mod:`lotus.envs.trace_plot`): panel
+        -> line group -> values now. The 28 arm and hand joints, palm and handle, latch and
+        door with their thresholds."""
+        q = self.envs[index].data.qpos
+        obs = self.obs[index]
+        return {
+            "arm and hand joints (rad, m)": {"arm and wrist (6)": q[:6].copy(),
+                                             "fingers (22)": q[6:28].copy()},
+            "palm and handle (m)": {"palm x, y, z": obs[29:32].copy(),
+                                    "handle x, y, z": obs[32:35].copy()},
+            "latch and door (rad)": {
+                "latch": np.array([q[self._latch]]), "door": np.array([q[self._hinge]]),
+                "latch_turned, door_open": np.array([lab.LATCH_TURNED, lab.DOOR_OPEN])},
+        }
 
     # ------------------------------------------------------------------ state access
 

@@ -39,6 +39,10 @@ class DexArtEnv(BatchOfOneEnv):
         """The object joint's position (rad, or m pressed for the pump)."""
         return self.world.joint_position(0)
 
+    def trace(self) -> dict[str, dict[str, np.ndarray]]:
+        """What ``--record`` plots where it cannot render (see :meth:`DexArtVec.trace`)."""
+        return self.world.trace(0)
+
     def set_joint(self, value: float) -> np.ndarray:
         """Put the object joint at ``value`` at rest; returns the new observation."""
         self.world.set_joint(0, value)

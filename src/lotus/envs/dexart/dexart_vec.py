@@ -29,8 +29,9 @@ import numpy as np
 from gymnasium import spaces
 
 from lotus.envs.dexart import labels as lab
-from lotus.envs.dexart.objects import CATEGORIES, ObjectInstance, instances
+from lotus.envs.dexart.objects import CATEGORIES, PART_NAME, ObjectInstance, instances
 from lotus.envs.dexart.scene import HAND_PARTS, SceneIndex, scene_model
+from lotus.envs.offscreen import make_renderer
 from lotus.envs.worlds import (
     check_num_envs,
     check_render_mode,
@@ -178,14 +179,31 @@ class DexArtVec:
 
     def render(self, index: int = 0, caption: str = "") -> np.ndarray | None:
         """An RGB frame of env ``index`` from the scene's ``fixed`` camera (needs offscreen GL:
-        ``MUJOCO_GL=egl`` or ``osmesa``). The caption is not drawn."""
+        ``MUJOCO_GL=egl`` or ``osmesa``; raises :class:`~lotus.envs.offscreen.RenderUnavailable`
+        without). The caption is not drawn."""
         if self.render_mode is None:
             return None
         m = self.models[index]
         if self._renderer is None or self._renderer.model is not m:
-            self._renderer = mujoco.Renderer(m, 240, 320)
+            self._renderer = make_renderer(m, 240, 320)
         self._renderer.update_scene(self.datas[index], camera="fixed")
         return self._renderer.render()
+
+    def trace(self, index: int = 0) -> dict[str, dict[str, np.ndarray]]:
+        """What ``--record`` plots where it cannot render (:mod:`lotus.envs.trace_plot`): panel
+        -> line group -> values now. The 30 joints, the palm and the handle, the part's joint."""
+        obs = self.obs[index]
+        inst = self.instances[int(self.current[index])]
+        q = self.joint_position(index)
+        unit = "m" if self.category == "dispenser" else "rad"
+        return {
+            "arm and hand joints (rad, m)": {"arm (6)": obs[:6].copy(),
+                                             "hand (24)": obs[6:30].copy()},
+            "palm and handle (m)": {"palm x, y, z": obs[36:39].copy(),
+                                    "handle x, y, z": obs[40:43].copy()},
+            f"{PART_NAME[self.category]} joint ({unit})": {
+                "joint": np.array([q]), "open threshold": np.array([inst.open_threshold])},
+        }
 
     # ------------------------------------------------------------------ helpers
 
