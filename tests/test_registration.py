@@ -11,6 +11,7 @@ import textwrap
 import pytest
 
 from lotus.env_ids import (
+    ADROIT_ENV_IDS,
     DEXART_ENV_IDS,
     ENV_IDS,
     GRID_ENV_IDS,
@@ -84,4 +85,5 @@ def test_the_old_tables_are_the_package_level_ones() -> None:
     from lotus.envs.zones import ZONE_ENV_IDS as old_zones
 
     assert old_grid == GRID_ENV_IDS and old_zones == ZONE_ENV_IDS
-    assert ENV_IDS == {**GRID_ENV_IDS, **ZONE_ENV_IDS, **DEXART_ENV_IDS, **ROBOSUITE_ENV_IDS}
+    assert ENV_IDS == {**GRID_ENV_IDS, **ZONE_ENV_IDS, **DEXART_ENV_IDS, **ADROIT_ENV_IDS,
+                       **ROBOSUITE_ENV_IDS}
