@@ -193,7 +193,9 @@ def test_grasp_reach_open_stacks_the_cube_in_every_env_of_a_batch() -> None:
     assert all("cube_stacked" in envs.label_sets[label] for label in info["label"])
     for i in range(2):
         calls = world.last_substep_labels[i]
-        assert len(calls) < prim.OPEN_STEPS  # stopped at the control step that decided it
+        assert 1 <= len(calls) < prim.OPEN_STEPS  # stopped at the step that decided it
+        assert "cube_stacked" in world.label_sets[calls[-1]]
+        assert not any("cube_stacked" in world.label_sets[label] for label in calls[:-1])
         assert reward[i] >= 1.0  # r_φ + the release's Σ R̃ (the world has reset since)
         assert info["episode_length"][i] == 4
 

@@ -89,6 +89,8 @@ class PrimitiveWorld:
         self.steps = np.zeros(n, dtype=np.int64)  # primitive calls this episode
         self.substeps = np.zeros(n, dtype=np.int64)  # control steps this episode
         self.reward = np.zeros(n, dtype=np.float32)  # summed raw R̃ of the last call
+        # The last call's primitive and the label id of each of its control steps (kept across
+        # a reset, so that they describe the call that ended an episode too).
         self.last_primitive = ["" for _ in range(n)]
         self.last_substep_labels: list[list[int]] = [[] for _ in range(n)]
         self._gripper = np.full(n, -1.0)  # the gripper command the next call keeps
@@ -110,8 +112,8 @@ class PrimitiveWorld:
             self.reward[i] = 0.0
             self._gripper[i] = -1.0  # robosuite resets with the fingers open
             self._home[i] = self.inner.eef_pose(i)[1]
-            self.last_primitive[i] = ""
-            self.last_substep_labels[i] = []
+            # last_primitive / last_substep_labels stay: they describe the call that ended
+            # the episode, and the task env resets a finished env in that same step.
 
     def step_world(self, actions: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
