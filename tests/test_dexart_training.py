@@ -1,7 +1,8 @@
 """Every task encoder of the registry, and LOTUS's add-on, trains on a DexArt-like env under PPO
 (DexArt's algorithm) and SAC, at a tiny budget: one instance of the faucet, 8-step episodes,
-two envs, one update. Real MuJoCo and real gradient steps; what is asserted is that the
-algorithm's losses are finite and that the task encoder's parameters get a gradient."""
+two envs, one update; and LOTUS trains on lotus/AdroitDoor-v0 under both. Real MuJoCo and real
+gradient steps; what is asserted is that the algorithm's losses are finite and that the task
+encoder's parameters get a gradient."""
 
 from __future__ import annotations
 
@@ -16,11 +17,12 @@ from lotus.experiments.train import train
 
 ENCODERS = [*sorted(lotus.encoders.available()), "lotus"]  # lotus: RGTN with LOTUS's add-on
 ENV = {"name": "faucet", "num_envs": 2, "options": {"instance": 0, "episode_length": 8}}
+DOOR = {"name": "adroit_door", "num_envs": 2, "options": {"episode_length": 8}}
 
 
-def tiny(out, algo: str, encoder: str) -> Config:
+def tiny(out, algo: str, encoder: str, env: dict = ENV) -> Config:
     data = {
-        "algo": {"name": algo}, "env": ENV, "encoder": {"name": encoder}, "seed": 1,
+        "algo": {"name": algo}, "env": env, "encoder": {"name": encoder}, "seed": 1,
         "threads": 1, "out": str(out), "log": {"progress": False, "tensorboard": False},
         "agent": {"actor_hidden": [16], "critic_hidden": [16]},
     }
@@ -70,3 +72,13 @@ def test_every_encoder_trains_on_the_faucet_under_sac(tmp_path, encoder):
     if run.agent.task_dim:  # the critic loss reaches the task encoder
         assert last["encoder_grad_norm"] > 0
     _check_addon(encoder, last)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_lotus_trains_on_the_adroit_door(tmp_path, algo):
+    torch.set_num_threads(1)
+    run = train(tiny(tmp_path / algo, algo, "lotus", DOOR))
+    last = run.history[-1]
+    assert last["frames"] == 32
+    assert math.isfinite(last["policy_loss" if algo == "ppo" else "q1_loss"])
+    _check_addon("lotus", last)

@@ -30,7 +30,7 @@ from gymnasium import spaces
 
 from lotus.envs.dexart import labels as lab
 from lotus.envs.dexart.objects import CATEGORIES, PART_NAME, ObjectInstance, instances
-from lotus.envs.dexart.scene import HAND_PARTS, SceneIndex, scene_model
+from lotus.envs.dexart.scene import CAMERA, HAND_PARTS, SceneIndex, scene_model
 from lotus.envs.offscreen import make_renderer
 from lotus.envs.worlds import (
     check_num_envs,
@@ -178,7 +178,7 @@ class DexArtVec:
         return observe_rows(self.obs, index)
 
     def render(self, index: int = 0, caption: str = "") -> np.ndarray | None:
-        """An RGB frame of env ``index`` from the scene's ``fixed`` camera (needs offscreen GL:
+        """An RGB frame of env ``index`` from the scene's ``side`` camera (needs offscreen GL:
         ``MUJOCO_GL=egl`` or ``osmesa``; raises :class:`~lotus.envs.offscreen.RenderUnavailable`
         without). The caption is not drawn."""
         if self.render_mode is None:
@@ -186,7 +186,7 @@ class DexArtVec:
         m = self.models[index]
         if self._renderer is None or self._renderer.model is not m:
             self._renderer = make_renderer(m, 240, 320)
-        self._renderer.update_scene(self.datas[index], camera="fixed")
+        self._renderer.update_scene(self.datas[index], camera=CAMERA)
         return self._renderer.render()
 
     def trace(self, index: int = 0) -> dict[str, dict[str, np.ndarray]]:

@@ -33,6 +33,9 @@ ARM_JOINTS = ("ARTx", "ARTy", "ARTz", "ARRx", "ARRy", "ARRz")
 # Hand parts for contacts: a body belongs to the first part whose prefix its name starts with.
 HAND_PARTS = ("palm", "ff", "mf", "rf", "lf", "th")
 ARM_BODIES = ("forearm", "wrist")  # contacts of these with the object are penalised (DexArt)
+CAMERA = "side"  # what render() draws
+CAMERA_POS = (0.55, -0.35, 0.5)
+CAMERA_TARGET = (0.0, 0.06, 0.18)
 
 
 class HandAssetsMissing(RuntimeError):
@@ -67,7 +70,20 @@ def scene_spec(instance: ObjectInstance) -> mujoco.MjSpec:
     obj = mujoco.MjSpec.from_string(instance.mjcf())
     frame = spec.worldbody.add_frame()
     frame.attach_body(obj.body("object"), OBJECT_PREFIX, "")
+    # Relocate's cameras look over the forearm, which hides a small object once the hand is
+    # on it; this one looks across the table from the front right at hand and object.
+    spec.worldbody.add_camera(name=CAMERA, pos=CAMERA_POS,
+                              xyaxes=_look_at(CAMERA_POS, CAMERA_TARGET))
     return spec
+
+
+def _look_at(pos: tuple[float, float, float], target: tuple[float, float, float]
+             ) -> list[float]:
+    """A camera's ``xyaxes`` at ``pos`` looking at ``target``, with the world's z up."""
+    forward = np.subtract(target, pos) / np.linalg.norm(np.subtract(target, pos))
+    right = np.cross(forward, (0.0, 0.0, 1.0))
+    right /= np.linalg.norm(right)
+    return [*right.tolist(), *np.cross(right, forward).tolist()]
 
 
 @dataclass(frozen=True)
