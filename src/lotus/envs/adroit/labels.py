@@ -12,10 +12,11 @@ the far side, catches on the frame):
   middle, ring, little finger and thumb touch a geom of the latch body (lever, shaft or bolt),
   the DexArt-like envs' grasp test.
 - ``latch_turned``: the latch at ``LATCH_TURNED`` = 1.0 rad or more. Measured on the model (the
-  latch held at an angle, a constant torque pushing the door open for 200 steps): below 1.04
+  latch held at an angle, a constant torque pushing the door open for 200 steps): up to 1.04
   rad the bolt holds the door shut under 160 N·m; the door swings open from 1.06 rad on under
-  160 N·m and from 1.12 rad on under 40 N·m. So no push opens the door before ``latch_turned``
-  holds, and ``F (latch_turned & F door_open)`` cannot miss a door opened the hard way.
+  160 N·m and from 1.12 rad on under 40 N·m. So no push of up to 160 N·m opens the door
+  before ``latch_turned`` holds, and ``F (latch_turned & F door_open)`` does not miss a door
+  forced open with the latch half turned.
 - ``door_open``: the hinge at ``DOOR_OPEN`` = 1.35 rad or more, the env's own success test
   (``goal_achieved = qpos[door_hinge] >= 1.35``; the door stopper is at 1.57).
 
