@@ -306,3 +306,24 @@ def test_gae_restarts_per_env_and_never_bootstraps_past_an_end():
     #        t=0: δ = 0 + 0.5·2 - 1 = 0                    A = 0 + 0.25·(-0.75) = -0.1875
     np.testing.assert_allclose(adv, [[0.5, -0.1875], [0.5, -0.75], [2.0, -3.0]], rtol=1e-6)
     np.testing.assert_allclose(ret, adv + values, rtol=1e-6)
+
+
+def test_the_episode_tracker_sums_discounted_rewards_by_hand_and_resumes():
+    from lotus.rl.algorithm import EpisodeTracker
+
+    tracker = EpisodeTracker(2, gamma=0.5)
+    info = {"episode_return": np.array([3.0, 9.0]), "episode_length": np.array([2, 7]),
+            "success": np.array([True, False])}
+    assert tracker.step(np.array([1.0, 4.0]), np.array([False, False]), info) == []
+    saved = tracker.state()
+    (ended,) = tracker.step(np.array([2.0, 8.0]), np.array([True, False]), info)
+    # env 0: 1 + 0.5·2 = 2; the env's own return and length come from info
+    assert (ended.ret, ended.length, ended.success, ended.discounted) == (3.0, 2, True, 2.0)
+    # env 1 goes on: 4 + 0.5·8 = 8, and its next step is worth 0.25; env 0 starts afresh
+    assert tracker.discounted.tolist() == [0.0, 8.0] and tracker.discount.tolist() == [1.0, 0.25]
+    resumed = EpisodeTracker(2, gamma=0.5)
+    resumed.load(saved)
+    (again,) = resumed.step(np.array([2.0, 8.0]), np.array([True, False]), info)
+    assert again == ended
+    resumed.load(None)  # a checkpoint from before the sums were kept
+    assert np.isnan(resumed.discounted).all()

@@ -32,6 +32,43 @@ class Episode:
     discounted: float = float("nan")
 
 
+class EpisodeTracker:
+    """Each env's discounted return so far (Σ_t γ^t r_t) and γ^t of its next step, turned into
+    an ``Episode`` when the env's episode ends. ``state``/``load`` go into checkpoints, so an
+    episode under way when a run was stopped keeps its sum across the resume."""
+
+    def __init__(self, num_envs: int, gamma: float) -> None:
+        self.gamma = gamma
+        self.discounted = np.zeros(num_envs)
+        self.discount = np.ones(num_envs)
+
+    def restart(self) -> None:
+        """Every env starts a new episode (a reset)."""
+        self.discounted[:], self.discount[:] = 0.0, 1.0
+
+    def step(self, reward: np.ndarray, done: np.ndarray, info: dict[str, Any]) -> list[Episode]:
+        """Add one step's rewards (the env's own, before any bootstrap an algorithm folds in);
+        the episodes that ``done`` ends, from the env's ``episode_return``/``length``/``success``
+        and the tracked sum."""
+        self.discounted += self.discount * reward
+        self.discount *= self.gamma
+        ended = [Episode(float(info["episode_return"][i]), int(info["episode_length"][i]),
+                         bool(info["success"][i]), float(self.discounted[i]))
+                 for i in np.flatnonzero(done).tolist()]
+        self.discounted[done], self.discount[done] = 0.0, 1.0
+        return ended
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.discounted.copy(), self.discount.copy()
+
+    def load(self, state: tuple[np.ndarray, np.ndarray] | None) -> None:
+        """``None``: a checkpoint from before the sums were kept; the episodes under way get NaN."""
+        if state is None:
+            self.discounted = np.full(len(self.discount), np.nan)
+            return
+        self.discounted, self.discount = (np.array(a) for a in state)
+
+
 class Algorithm(Protocol):
     env: Any
     global_step: int  # environment frames so far (steps × envs)

@@ -32,7 +32,7 @@ from torch import nn
 
 from lotus.representation.addon import AddonBatch
 from lotus.rl.agent import Agent, AgentOutput, TaskEmbeddingCache
-from lotus.rl.algorithm import Episode, obs_from_portable, obs_to_portable
+from lotus.rl.algorithm import Episode, EpisodeTracker, obs_from_portable, obs_to_portable
 from lotus.rl.storage import RolloutBuffer
 
 # --------------------------------------------------------------------------- settings
@@ -177,15 +177,13 @@ class PPO:
         self.buffer: RolloutBuffer | None = None
         self.global_step = 0  # environment frames so far (steps × envs)
         self.updates = 0
-        # Each env's discounted return so far and γ^t of its next step (in checkpoints).
-        self.discounted = np.zeros(self.num_envs)
-        self.discount = np.ones(self.num_envs)
+        self.episode_tracker = EpisodeTracker(self.num_envs, cfg.gamma)  # the episodes under way
         # Where the current observation is an episode's first (in checkpoints).
         self.starts = np.ones(self.num_envs, dtype=bool)
 
     def reset(self, seed: int | None = None) -> None:
         self.obs, _ = self.env.reset(seed=seed)
-        self.discounted[:], self.discount[:] = 0.0, 1.0  # every episode starts afresh
+        self.episode_tracker.restart()
         self.starts[:] = True
 
     # ------------------------------------------------------------------ rollout
@@ -223,8 +221,7 @@ class PPO:
             done = terminated | truncated
             # Auto-reset: a done env's next observation is its new episode's first.
             self.starts = np.asarray(done, dtype=bool).copy()
-            self.discounted += self.discount * reward
-            self.discount *= cfg.gamma
+            episodes += self.episode_tracker.step(reward, done, info)
             # Either way the step ends its episode for GAE: the next row is another episode's
             # first observation, whose value must not be bootstrapped into this one.
             ends = done
@@ -232,13 +229,6 @@ class PPO:
                 # Bootstrap through the timeout with the value of the observation it ended in.
                 reward = reward + cfg.gamma * self._final_values(info, truncated)
             buf.add_outcome(reward, ends)
-            if done.any():
-                for i in np.flatnonzero(done).tolist():
-                    episodes.append(Episode(float(info["episode_return"][i]),
-                                            int(info["episode_length"][i]),
-                                            bool(info["success"][i]),
-                                            float(self.discounted[i])))
-                self.discounted[done], self.discount[done] = 0.0, 1.0
         self.obs = obs
         self.global_step += cfg.num_steps * self.num_envs
         return episodes
@@ -387,7 +377,7 @@ class PPO:
             "obs": obs_to_portable(self.obs),
             "global_step": self.global_step,
             "updates": self.updates,
-            "episode_discounted": (self.discounted.copy(), self.discount.copy()),
+            "episode_discounted": self.episode_tracker.state(),
             "episode_starts": self.starts.copy(),
             "representation_state": self.addon.state_dict() if self.addon is not None else {},
         }
@@ -399,10 +389,7 @@ class PPO:
         self.obs = obs_from_portable(state["obs"])
         self.global_step = int(state["global_step"])
         self.updates = int(state["updates"])
-        if "episode_discounted" in state:
-            self.discounted, self.discount = (np.array(a) for a in state["episode_discounted"])
-        else:  # a checkpoint from before the discounted return: the episodes under way are unknown
-            self.discounted = np.full(self.num_envs, np.nan)
+        self.episode_tracker.load(state.get("episode_discounted"))
         # Older checkpoints have neither: nothing read them before task-level sampling did.
         self.starts = np.array(state.get("episode_starts", np.zeros(self.num_envs, dtype=bool)))
         if self.addon is not None:

@@ -43,7 +43,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from lotus.representation.addon import AddonBatch, TaskAddon
-from lotus.rl.algorithm import Episode, obs_from_portable, obs_to_portable
+from lotus.rl.algorithm import Episode, EpisodeTracker, obs_from_portable, obs_to_portable
 from lotus.rl.networks import make_obs_net, mlp
 from lotus.rl.replay import ReplayBatch, ReplayBuffer
 
@@ -400,8 +400,7 @@ class SAC:
         self.updates = 0  # gradient steps so far
         self._iterations = 0  # collect_and_learn rounds of ``iterate``
         self.update_credit = 0.0  # the fraction of a gradient step owed (utd_ratio)
-        self.discounted = np.zeros(self.num_envs)  # each env's Σ γ^t r_t so far
-        self.discount = np.ones(self.num_envs)  # and γ^t of its next step
+        self.episode_tracker = EpisodeTracker(self.num_envs, cfg.gamma)  # the episodes under way
         self.starts = np.ones(self.num_envs, dtype=bool)  # the observation starts an episode
 
     @property
@@ -418,7 +417,7 @@ class SAC:
 
     def reset(self, seed: int | None = None) -> None:
         self.obs, _ = self.env.reset(seed=seed)
-        self.discounted[:], self.discount[:] = 0.0, 1.0
+        self.episode_tracker.restart()
         self.starts[:] = True
 
     # ------------------------------------------------------------------ acting
@@ -479,13 +478,7 @@ class SAC:
             self.starts = np.asarray(done, dtype=bool).copy()
             self.global_step += self.num_envs
 
-            self.discounted += self.discount * reward
-            self.discount *= cfg.gamma
-            for i in np.flatnonzero(done).tolist():
-                episodes.append(Episode(float(info["episode_return"][i]),
-                                        int(info["episode_length"][i]),
-                                        bool(info["success"][i]), float(self.discounted[i])))
-            self.discounted[done], self.discount[done] = 0.0, 1.0
+            episodes += self.episode_tracker.step(reward, done, info)
 
             if self.global_step >= cfg.learning_starts:
                 self.update_credit += self.num_envs * cfg.utd_ratio
@@ -671,7 +664,7 @@ class SAC:
             "updates": self.updates,
             "iterations": self._iterations,
             "update_credit": self.update_credit,
-            "episode_discounted": (self.discounted.copy(), self.discount.copy()),
+            "episode_discounted": self.episode_tracker.state(),
             "episode_starts": self.starts.copy(),
             "representation_state": self.addon.state_dict() if self.addon is not None else {},
         }
@@ -692,7 +685,7 @@ class SAC:
         self.updates = int(state["updates"])
         self._iterations = int(state["iterations"])
         self.update_credit = float(state["update_credit"])
-        self.discounted, self.discount = (np.array(a) for a in state["episode_discounted"])
+        self.episode_tracker.load(state["episode_discounted"])
         self.starts = np.array(state["episode_starts"])
         if self.addon is not None:
             self.addon.load_state_dict(state["representation_state"])
