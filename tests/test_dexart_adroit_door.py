@@ -4,6 +4,7 @@ the reward against the wrapped env's, batching, seeding and the missing-package 
 
 from __future__ import annotations
 
+import pickle
 import subprocess
 import sys
 import textwrap
@@ -243,3 +244,25 @@ def test_without_gymnasium_robotics_the_error_names_the_package() -> None:
                           timeout=300)
     assert done.returncode == 0, done.stderr
     assert "gymnasium-robotics" in done.stdout and "AdroitDoor" in done.stdout
+
+
+def test_a_pickled_batch_goes_on_exactly_as_the_original() -> None:
+    """What a checkpoint stores (the batched TL-MDP, pickled) resumes bit for bit: the door's
+    randomised position, the physics and the generators travel."""
+    envs = make_adroit_door_task_vec(num_envs=2, episode_length=6)
+    envs.reset(seed=11)
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        envs.step(rng.uniform(-1, 1, (2, ACTION_SIZE)).astype(np.float32))
+    copy = pickle.loads(pickle.dumps(envs))
+    door = envs.world.envs[1]
+    np.testing.assert_array_equal(copy.world.envs[1].model.body_pos[door.door_body_id],
+                                  door.model.body_pos[door.door_body_id])
+    for _ in range(8):  # across the auto-reset at step 6: the generators travelled too
+        actions = rng.uniform(-1, 1, (2, ACTION_SIZE)).astype(np.float32)
+        obs, reward, _, truncated, _ = envs.step(actions)
+        obs_copy, reward_copy, _, truncated_copy, _ = copy.step(actions)
+        np.testing.assert_array_equal(obs["obs"], obs_copy["obs"])
+        np.testing.assert_array_equal(reward, reward_copy)
+        np.testing.assert_array_equal(truncated, truncated_copy)
+        np.testing.assert_array_equal(envs.world.labels, copy.world.labels)

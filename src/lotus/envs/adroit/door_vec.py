@@ -213,3 +213,39 @@ class AdroitDoorVec:
     def close(self) -> None:
         for env in self.envs:
             env.close()
+
+    # ------------------------------------------------------------------ pickling (checkpoints)
+
+    def __getstate__(self) -> dict[str, Any]:
+        # gymnasium-robotics' env pickles as its constructor's arguments (EzPickle), so an
+        # unpickled one would start afresh: keep each env's MuJoCo integration state (time,
+        # qpos, qvel, act, warm start, controls, applied forces) and its door's randomised
+        # position, which reset_model writes into the model, instead.
+        state = self.__dict__.copy()
+        state["envs"] = [{"physics": _integration_state(env),
+                          "door_body_pos": env.model.body_pos[env.door_body_id].copy()}
+                         for env in self.envs]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        saved = state.pop("envs")
+        self.__dict__.update(state)
+        door_env = door_env_class()
+        self.envs = []
+        for i, env_state in enumerate(saved):
+            env = door_env(render_mode=self.render_mode)
+            env.np_random = self.rngs[i]
+            env.model.body_pos[env.door_body_id] = env_state["door_body_pos"]
+            mujoco.mj_setState(env.model, env.data, env_state["physics"], _INTEGRATION)
+            # The next step's mj_step recomputes the kinematics from this state, as it would
+            # have in the pickled env; contacts and sites are read only after a step or a reset.
+            self.envs.append(env)
+
+
+_INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def _integration_state(env: Any) -> np.ndarray:
+    physics = np.empty(mujoco.mj_stateSize(env.model, _INTEGRATION))
+    mujoco.mj_getState(env.model, env.data, physics, _INTEGRATION)
+    return physics
