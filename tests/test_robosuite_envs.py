@@ -385,6 +385,26 @@ def test_a_seed_fixes_the_episode_and_batches_match_single_envs() -> None:
     assert vec.step(np.zeros((1, 7), dtype=np.float32))[1][0] == 0.0  # no R̃
 
 
+@needs_robosuite
+def test_a_pickled_batch_steps_on_bit_identically() -> None:
+    """Checkpoints pickle the env; robosuite envs do not pickle, so RobosuiteVec saves what each
+    carries between control steps and rebuilds them (lotus.envs.robosuite.snapshot)."""
+    import pickle
+
+    envs = gym.make_vec("lotus/Stack-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                        episode_length=6)
+    envs.reset(seed=9)
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        envs.step(rng.uniform(-1, 1, (2, 7)).astype(np.float32))
+    copy = pickle.loads(pickle.dumps(envs))
+    for _ in range(4):  # through the timeout at step 6 and the reset
+        actions = rng.uniform(-1, 1, (2, 7)).astype(np.float32)
+        a, b = envs.step(actions), copy.step(actions)
+        assert np.array_equal(a[0]["obs"], b[0]["obs"]) and np.array_equal(a[1], b[1])
+        assert np.array_equal(a[4]["label"], b[4]["label"])
+
+
 # --------------------------------------------------------------------------- without the extra
 
 

@@ -285,3 +285,62 @@ def test_grasp_and_two_reaches_insert_the_peg_through_labels_seen_inside_the_cal
     assert not any("peg_aligned" in end for end in ends)
     assert any("peg_aligned" in label for label in inside)
     assert reward == pytest.approx(float(world.reward[0]) + 1.0)
+
+
+# --------------------------------------------------------------------------- pickling, training
+
+
+@needs_robosuite
+def test_a_pickled_primitive_env_steps_on_bit_identically_with_its_hook() -> None:
+    """Checkpoints pickle the env; robosuite envs do not pickle, so the worlds save what a
+    robosuite env carries between control steps (lotus.envs.robosuite.snapshot)."""
+    import pickle
+
+    envs = make(num_envs=2, primitive_episode_length=3)
+    envs.reset(seed=6)
+    rng = np.random.default_rng(0)
+    for _ in range(2):
+        envs.step(rng.uniform(-1, 1, (2, prim.action_size())).astype(np.float32))
+    copy = pickle.loads(pickle.dumps(envs))
+    assert copy.world.substep_hook.__self__ is copy  # the copy's hook progresses the copy
+    for _ in range(3):  # through the 3rd call's timeout and reset
+        actions = rng.uniform(-1, 1, (2, prim.action_size())).astype(np.float32)
+        a, b = envs.step(actions), copy.step(actions)
+        assert np.array_equal(a[0]["obs"], b[0]["obs"]) and np.array_equal(a[1], b[1])
+        assert np.array_equal(a[0]["task"], b[0]["task"]) and np.array_equal(a[3], b[3])
+    assert envs.world.last_substep_labels == copy.world.last_substep_labels
+
+
+def _learned(run_dir) -> list[dict[str, str]]:
+    """progress.csv without the clock's columns."""
+    import csv
+
+    with (run_dir / "progress.csv").open(newline="") as f:
+        return [{k: v for k, v in r.items() if k not in ("time", "fps")}
+                for r in csv.DictReader(f)]
+
+
+@needs_robosuite
+def test_sac_with_lotus_trains_on_primitives_and_resumes_bit_identically(tmp_path) -> None:
+    from lotus.experiments.config import Config
+    from lotus.experiments.train import train
+    from run_helpers import assert_same_weights
+
+    def config(out) -> Config:
+        return Config.from_dict({
+            "algo": {"name": "sac"},
+            "env": {"name": "stack", "num_envs": 1,
+                    "options": {"action_space": "primitives", "primitive_episode_length": 3}},
+            "encoder": {"name": "lotus"},
+            "sac": {"batch_size": 4, "learning_starts": 3, "buffer_size": 50, "utd_ratio": 1.0,
+                    "steps_per_iteration": 2, "actor_hidden": [16], "critic_hidden": [16]},
+            "frames": 8, "seed": 0, "threads": 1, "checkpoint_every": 1, "out": str(out),
+            "log": {"progress": False, "tensorboard": False}})
+
+    full = train(config(tmp_path / "full"))
+    assert full.frames == 8 and full.history[-1]["gradient_steps"] > 0
+    assert np.isfinite(full.history[-1]["q1_loss"])
+    train(config(tmp_path / "cut"), stop_after=2)
+    resumed = train(config(tmp_path / "cut"), resume=True)
+    assert _learned(tmp_path / "cut") == _learned(tmp_path / "full")
+    assert_same_weights(full.agent.state_dict(), resumed.agent.state_dict())

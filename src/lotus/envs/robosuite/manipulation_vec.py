@@ -37,6 +37,7 @@ import numpy as np
 from gymnasium import spaces
 
 from lotus.envs.robosuite import labels as lab
+from lotus.envs.robosuite.snapshot import restore, snapshot
 from lotus.envs.robosuite.suite import import_robosuite
 from lotus.envs.worlds import check_num_envs, observe_rows, read_only_zeros, reseed
 
@@ -104,9 +105,8 @@ class RobosuiteVec:
         self.label_sets: tuple[frozenset[str], ...] = lab.label_sets(manipulation)
         self._labelling = info.labelling
         self._settle_steps = info.settle_steps
-        self.envs: list[Any] = [make_suite_env(manipulation, control_freq=control_freq,
-                                               **(suite_options or {}))
-                                for _ in range(num_envs)]
+        self._suite_args = (manipulation, float(control_freq), dict(suite_options or {}))
+        self.envs: list[Any] = [self._make_suite_env() for _ in range(num_envs)]
         first = self.envs[0]
         obs = first.reset()
         size = sum(int(np.size(obs[k])) for k in _OBS_KEYS)
@@ -225,3 +225,28 @@ class RobosuiteVec:
     def close(self) -> None:
         for env in self.envs:
             env.close()
+
+    # ------------------------------------------------------------------ pickling (checkpoints)
+
+    def _make_suite_env(self) -> Any:
+        task, control_freq, options = self._suite_args
+        return make_suite_env(task, control_freq=control_freq, **options)
+
+    def __getstate__(self) -> dict[str, Any]:
+        # robosuite envs do not pickle (their observables are closures): keep what each one
+        # carries from one control step to the next instead (lotus.envs.robosuite.snapshot).
+        state = self.__dict__.copy()
+        state["envs"] = [snapshot(env) for env in self.envs]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        physics = state.pop("envs")
+        self.__dict__.update(state)
+        self.envs = []
+        for i, saved in enumerate(physics):
+            env = self._make_suite_env()  # built and reset with its own generator, then:
+            env.rng = self.rngs[i]
+            _seed_samplers(env.placement_initializer, self.rngs[i])
+            restore(env, saved)
+            self.envs.append(env)
+

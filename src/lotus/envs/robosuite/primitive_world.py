@@ -79,8 +79,6 @@ class PrimitiveWorld:
         self.dense_weight = float(dense_reward)
         self.propositions = self.inner.propositions
         self.label_sets = self.inner.label_sets
-        self.envs = self.inner.envs
-        self.rngs = self.inner.rngs  # the same list: re-seeding reaches the robosuite envs
         self.single_observation_space = self.inner.single_observation_space
         self.single_action_space = spaces.Box(-1.0, 1.0, (prim.action_size(),),
                                               dtype=np.float32)
@@ -100,6 +98,16 @@ class PrimitiveWorld:
     @property
     def labels(self) -> np.ndarray:
         return self.inner.labels
+
+    @property
+    def envs(self) -> list[Any]:
+        """The robosuite envs (the inner world's)."""
+        return self.inner.envs
+
+    @property
+    def rngs(self) -> list[np.random.Generator]:
+        """The inner world's generators (the same list: re-seeding reaches the robosuite envs)."""
+        return self.inner.rngs
 
     # ------------------------------------------------------------------ BatchedWorld
 
@@ -123,19 +131,19 @@ class PrimitiveWorld:
         if actions.shape != (self.num_envs, prim.action_size()):
             raise ValueError(f"expected primitive actions of shape "
                              f"{(self.num_envs, prim.action_size())}, got {actions.shape}")
+        decoded = [prim.decode(a) for a in actions]  # every action checked before any runs
         reward = np.empty(self.num_envs, dtype=np.float32)
-        for i in range(self.num_envs):
-            reward[i] = self._call(i, actions[i])
+        for i, (name, params) in enumerate(decoded):
+            reward[i] = self._call(i, name, params)
         self.steps += 1
         self.reward = reward
         if self.dense_weight != 1.0:
             reward = (reward * self.dense_weight).astype(np.float32)
         return reward, self._never, self.steps >= self.episode_length, self.inner.labels
 
-    def _call(self, i: int, action: np.ndarray) -> float:
-        """Run one primitive in env ``i`` to its end (or to the control step that decides the
-        task); the summed raw R̃."""
-        name, params = prim.decode(action)
+    def _call(self, i: int, name: str, params: np.ndarray) -> float:
+        """Run primitive ``name`` in env ``i`` to its end (or to the control step that decides
+        the task); the summed raw R̃."""
         pos, rot = self.inner.eef_pose(i)
         primitive = prim.Primitive(name, params, self.config, gripper=self._gripper[i],
                                    start_rotation=rot, home_rotation=self._home[i])
