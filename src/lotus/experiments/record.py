@@ -66,6 +66,40 @@ def _renders(env: Any, name: str, frames: bool | None, seed: int) -> bool:
     return True
 
 
+def _rollouts(env: Any, agent: Agent, rendered: bool, episodes: int, seed: int,
+              deterministic: bool, hold: int) -> tuple[list[np.ndarray], list[EpisodeTrace]]:
+    """Each episode's frames (``rendered``; the last one ``hold`` more times) or trace, from
+    reset to its last state."""
+    cache = TaskEmbeddingCache(agent)
+    torch.manual_seed(seed)
+    images: list[np.ndarray] = []
+    traces: list[EpisodeTrace] = []
+    for episode in range(episodes):
+        # A single (not auto-resetting) env, so the state that ends the episode is drawn too.
+        obs, info = env.reset(seed=seed + episode)
+        trace = EpisodeTrace(str(info.get("formula", "")))
+        done = False
+        while True:
+            if rendered:
+                images.append(np.asarray(env.render()))
+            else:
+                trace.add(env.unwrapped.trace(), frozenset(info.get("label", ())))
+            if done:
+                break
+            cache.hold(np.asarray([obs["task"]]))
+            action = agent.act(obs["obs"][None], np.asarray([obs["task"]]),
+                               deterministic=deterministic, cache=cache)[0]
+            if agent.continuous:
+                action = np.clip(action, agent.action_space.low, agent.action_space.high)
+            obs, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+        trace.outcome = _outcome(info)
+        traces.append(trace)
+        if rendered:
+            images.extend([images[-1]] * hold)
+    return images, traces
+
+
 def record(agent: Agent, cfg: Config, path: str | Path, tasks: str | None = None,
            episodes: int = 3, seed: int = 0, deterministic: bool = False,
            fps: int = 4, frames: bool | None = None) -> Path:
@@ -76,40 +110,17 @@ def record(agent: Agent, cfg: Config, path: str | Path, tasks: str | None = None
     import imageio.v2 as imageio
 
     env = make_single_env(cfg, tasks=tasks, render_mode="rgb_array")
-    rendered = _renders(env, cfg.env.name, frames, seed)
-    cache = TaskEmbeddingCache(agent)
-    torch.manual_seed(seed)
-    images: list[np.ndarray] = []
-    traces: list[EpisodeTrace] = []
-    for episode in range(episodes):
-        # A single (not auto-resetting) env, so the state that ends the episode is drawn too.
-        obs, info = env.reset(seed=seed + episode)
-        trace = EpisodeTrace(str(info.get("formula", "")))
-        if rendered:
-            images.append(np.asarray(env.render()))
-        else:
-            trace.add(env.unwrapped.trace(), frozenset(info.get("label", ())))
-        done = False
-        while not done:
-            cache.hold(np.asarray([obs["task"]]))
-            action = agent.act(obs["obs"][None], np.asarray([obs["task"]]),
-                               deterministic=deterministic, cache=cache)[0]
-            if agent.continuous:
-                action = np.clip(action, agent.action_space.low, agent.action_space.high)
-            obs, _, terminated, truncated, info = env.step(action)
-            if rendered:
-                images.append(np.asarray(env.render()))
-            else:
-                trace.add(env.unwrapped.trace(), frozenset(info.get("label", ())))
-            done = terminated or truncated
-        trace.outcome = _outcome(info)
-        traces.append(trace)
-        if rendered:
-            images.extend([images[-1]] * fps)  # hold the outcome for a second
+    try:
+        rendered = _renders(env, cfg.env.name, frames, seed)
+        # Frames hold each episode's outcome for a second.
+        images, traces = _rollouts(env, agent, rendered, episodes, seed, deterministic, fps)
+        propositions = tuple(env.unwrapped.propositions)
+    finally:
+        env.close()  # frees a GL context now, not at interpreter exit
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     if not rendered:
-        image = trace_image(traces, tuple(env.unwrapped.propositions),
+        image = trace_image(traces, propositions,
                             f"{cfg.env.name}: {cfg.encoder.name}, {episodes} episode(s)")
         if path.suffix.lower() in _IMAGE_SUFFIXES:
             imageio.imwrite(path, image)

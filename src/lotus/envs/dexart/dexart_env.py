@@ -43,6 +43,9 @@ class DexArtEnv(BatchOfOneEnv):
         """What ``--record`` plots where it cannot render (see :meth:`DexArtVec.trace`)."""
         return self.world.trace(0)
 
+    def close(self) -> None:
+        self.world.close()
+
     def set_joint(self, value: float) -> np.ndarray:
         """Put the object joint at ``value`` at rest; returns the new observation."""
         self.world.set_joint(0, value)

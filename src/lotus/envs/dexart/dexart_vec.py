@@ -205,6 +205,13 @@ class DexArtVec:
                 "joint": np.array([q]), "open threshold": np.array([inst.open_threshold])},
         }
 
+    def close(self) -> None:
+        """Free the renderer's GL context now: freed at interpreter exit instead, an EGL
+        context prints errors, its library being unloaded first."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
     # ------------------------------------------------------------------ helpers
 
     @property
