@@ -31,6 +31,7 @@ def faucet_run(tmp_path_factory) -> Path:
     assert train_main(["--env", "faucet", "--encoder", "rgtn", "--frames", "32", "--seed", "1",
                        "--out", str(out), "env.num_envs=2", "ppo.num_steps=16",
                        "ppo.batch_size=16", "ppo.epochs=1", f"env.options.episode_length={EPISODE}",
+                       "env.options.instance=0",
                        "log.tensorboard=false", "--no-progress", "--threads", "1"]) == 0
     return out
 
