@@ -13,7 +13,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 from lotus.envs.robosuite.manipulation_vec import METADATA, RobosuiteVec
@@ -41,9 +40,9 @@ class RobosuiteEnv(BatchOfOneEnv):
         self.world.set_object_pose(0, name, pos, quat)
         return self.world.observe()[0]
 
-    def render(self) -> None:
-        gym.logger.warn("the robosuite envs do not render yet")
-        return None
+    def trace(self) -> dict[str, dict[str, np.ndarray]]:
+        """What ``--record`` plots where it cannot render (see :meth:`RobosuiteVec.trace`)."""
+        return self.world.trace(0)
 
     def close(self) -> None:
         self.world.close()

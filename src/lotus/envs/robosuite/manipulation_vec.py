@@ -5,7 +5,7 @@ robosuite has no batched simulator, so this holds ``num_envs`` robosuite envs an
 serially in one process (robosuite's Python controller, not MuJoCo, is most of a step: see
 ``docs/benchmarks.md``). Each env is made once, with robosuite's ``hard_reset=False`` (a reset
 keeps the compiled model), ``ignore_done=True`` (we count the episode length ourselves) and no
-renderer or cameras.
+robosuite renderer or cameras (frames come from MuJoCo's own renderer, below).
 
 Robot and control: a Panda with robosuite 1.5's default controller (OSC on the end-effector
 pose, 6 numbers, plus 1 for the gripper: ``[-1, 1]^7``), 20 control steps a second (robosuite's
@@ -36,12 +36,21 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from lotus.envs.offscreen import make_renderer
 from lotus.envs.robosuite import labels as lab
 from lotus.envs.robosuite.snapshot import restore, snapshot
 from lotus.envs.robosuite.suite import import_robosuite
-from lotus.envs.worlds import check_num_envs, observe_rows, read_only_zeros, reseed
+from lotus.envs.worlds import (
+    check_num_envs,
+    check_render_mode,
+    observe_rows,
+    read_only_zeros,
+    reseed,
+)
 
-METADATA: dict[str, Any] = {"render_modes": [], "render_fps": 20}
+METADATA: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 20}
+CAMERA = "frontview"  # robosuite's camera in front of the table, the whole arm in view
+FRAME_SIZE = (240, 320)  # height, width
 EPISODE_LENGTH = 500
 ROBOT = "Panda"
 _OBS_KEYS = ("robot0_proprio-state", "object-state")
@@ -78,7 +87,7 @@ class RobosuiteVec:
 
     Args:
         num_envs: batch size.
-        render_mode: must be ``None`` (no offscreen GL on these machines; see docs/robosuite.md).
+        render_mode: ``None`` or ``"rgb_array"`` (needs offscreen GL: ``MUJOCO_GL=egl``).
         manipulation: the task, ``stack``, ``cleanup`` or ``nut_assembly``.
         episode_length: steps before truncation.
         dense_reward: weight of R̃ (0 leaves only the task reward of the TL-MDP).
@@ -93,8 +102,7 @@ class RobosuiteVec:
                  episode_length: int = EPISODE_LENGTH, dense_reward: float = 1.0,
                  control_freq: float = 20, suite_options: dict[str, Any] | None = None) -> None:
         check_num_envs(num_envs)
-        if render_mode is not None:
-            raise ValueError("the robosuite envs do not render yet (render_mode must be None)")
+        check_render_mode(render_mode, METADATA["render_modes"])
         info = lab.task_info(manipulation)
         self.num_envs = num_envs
         self.render_mode = render_mode
@@ -121,6 +129,7 @@ class RobosuiteVec:
         self.reward = np.zeros(n, dtype=np.float32)  # robosuite's dense reward of the last step
         self.labels = np.zeros(n, dtype=np.int64)
         self._never = read_only_zeros(n, bool)
+        self._renderer: Any = None
 
     # ------------------------------------------------------------------ BatchedWorld
 
@@ -189,9 +198,34 @@ class RobosuiteVec:
         """float32 ``[N, D]`` (see the module doc)."""
         return observe_rows(self.obs, index)
 
-    def render(self, index: int = 0, caption: str = "") -> None:
-        """Not available yet (no offscreen GL here); returns None."""
-        return None
+    def render(self, index: int = 0, caption: str = "") -> np.ndarray | None:
+        """An RGB frame of env ``index`` from robosuite's ``frontview`` camera, drawn by MuJoCo's
+        renderer (needs offscreen GL: ``MUJOCO_GL=egl`` or ``osmesa``; raises
+        :class:`~lotus.envs.offscreen.RenderUnavailable` without). The caption is not drawn."""
+        if self.render_mode is None:
+            return None
+        model = self.envs[index].sim.model._model
+        if self._renderer is None or self._renderer.model is not model:
+            if self._renderer is not None:
+                self._renderer.close()
+            self._renderer = make_renderer(model, *FRAME_SIZE)
+        self._renderer.update_scene(self.envs[index].sim.data._data, camera=CAMERA)
+        return self._renderer.render()
+
+    def trace(self, index: int = 0) -> dict[str, dict[str, np.ndarray]]:
+        """What ``--record`` plots where it cannot render (:mod:`lotus.envs.trace_plot`): panel
+        -> line group -> values now. The end effector and every task object (world frame, m),
+        and the gripper's two finger joints."""
+        env = self.envs[index]
+        site = env.robots[0].eef_site_id["right"]
+        positions = {"end effector x, y, z": np.array(env.sim.data.site_xpos[site])}
+        for obj in env.model.mujoco_objects:
+            body = env.sim.model.body_name2id(obj.root_body)
+            positions[f"{obj.name} x, y, z"] = np.array(env.sim.data.body_xpos[body])
+        gripper = env.robots[0].gripper["right"]
+        fingers = np.array([env.sim.data.qpos[env.sim.model.joint_name2id(j)]
+                            for j in gripper.joints])
+        return {"end effector and objects (m)": positions, "gripper (m)": {"fingers": fingers}}
 
     # ------------------------------------------------------------------ state access
 
@@ -223,6 +257,11 @@ class RobosuiteVec:
         self.labels = labels
 
     def close(self) -> None:
+        """Free the renderer's GL context now (at interpreter exit an EGL context prints errors,
+        its library being unloaded first), then the robosuite envs."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
         for env in self.envs:
             env.close()
 
@@ -237,6 +276,7 @@ class RobosuiteVec:
         # carries from one control step to the next instead (lotus.envs.robosuite.snapshot).
         state = self.__dict__.copy()
         state["envs"] = [snapshot(env) for env in self.envs]
+        state["_renderer"] = None  # a GL context: made again on the next render
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:

@@ -167,8 +167,13 @@ class PrimitiveWorld:
     def observe(self, index: np.ndarray | None = None) -> np.ndarray:
         return self.inner.observe(index)
 
-    def render(self, index: int = 0, caption: str = "") -> None:
-        return None
+    def render(self, index: int = 0, caption: str = "") -> np.ndarray | None:
+        """The inner world's frame (after the call's last control step)."""
+        return self.inner.render(index, caption)
+
+    def trace(self, index: int = 0) -> dict[str, dict[str, np.ndarray]]:
+        """The inner world's trace (one sample per primitive call)."""
+        return self.inner.trace(index)
 
     # ------------------------------------------------------------------ state access
 
