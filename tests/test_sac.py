@@ -350,6 +350,29 @@ def _zone_sac(seed: int, env=None) -> SAC:
     return make_sac(env, encoder, "auto", cfg, seed)
 
 
+@pytest.mark.parametrize("entropy_backup", [True, False])
+def test_the_critics_target_backs_up_the_entropy_bonus_only_when_asked(entropy_backup):
+    sac = _zone_sac(seed=0)
+    sac.cfg.entropy_backup = entropy_backup
+    sac.cfg.learning_starts = 10**9
+    sac.collect_and_learn(40)  # 80 transitions of random actions, no update
+    batch = sac.buffer.sample(32, np.random.default_rng(0))
+    agent, rng = sac.agent, torch.Generator().manual_seed(0)
+    rng.set_state(sac.torch_rng.get_state())  # the draw the update's next action will take
+    with torch.no_grad():  # by hand, on the weights before the step
+        next_action, next_logp = agent.actor.sample(
+            batch.next_obs, agent.embed_tasks(batch.next_tasks), rng)
+        nq1, nq2 = sac.critic_target(batch.next_obs,
+                                     sac.critic_target.embed(batch.next_tasks), next_action)
+        q1, _ = agent.critic(batch.obs, agent.embed_tasks(batch.tasks),
+                             agent.actor.from_env(batch.actions))
+        alive = sac.cfg.gamma * (1 - batch.terminated)
+        bonus = -float(sac.alpha) * next_logp if entropy_backup else 0.0
+        target = batch.rewards + alive * (torch.min(nq1, nq2) + bonus)
+    stats = sac.update(batch)
+    torch.testing.assert_close(stats["q1_loss"], ((q1 - target) ** 2).mean())
+
+
 @pytest.mark.usefixtures("unreferenced_formulas_freed")
 def test_sac_on_zone_env_learns_finitely_and_resumes_bit_identically():
     sac = _zone_sac(seed=0)

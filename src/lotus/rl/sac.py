@@ -67,6 +67,13 @@ class SACConfig:
     # the fraction carried over (0.0625 with 16 envs: one gradient step per env step).
     utd_ratio: float = 1.0
     alpha: float = 1.0  # the initial temperature; the fixed one when autotune is off
+    # The −α log π' term in the critics' target (published SAC). Off, the critics learn the plain
+    # return and the entropy bonus stays in the actor's objective only: at γ near 1 the backed-up
+    # bonus inflates Q to ~α·H/(1 − γ) at the start (Q ≈ 23 on ZoneEnv at γ 0.998, where a task
+    # is worth at most 1), and the excess drains only at rate (1 − γ)·τ per gradient step, an
+    # e-fold per 1/((1 − γ) τ) = 10⁵ steps (measured: Q 23 → 17.4 over 3·10⁴), burying the sparse
+    # task reward in the critic's noise for the whole run (docs/results.md §7).
+    entropy_backup: bool = True
     autotune: bool = True
     target_entropy: float | None = None  # None: −action_dim
     actor_hidden: list[int] = field(default_factory=lambda: [256, 256])
@@ -511,7 +518,8 @@ class SAC:
             next_q1, next_q2 = target(batch.next_obs, agent.embed_with(target, batch.next_tasks),
                                       next_action)
             q_target = soft_q_target(batch.rewards, batch.terminated, next_q1, next_q2,
-                                     next_log_prob, alpha, cfg.gamma)
+                                     next_log_prob, alpha if cfg.entropy_backup else 0.0,
+                                     cfg.gamma)
         # With grad: the critic loss is what trains the task encoder.
         mean = agent.embed_tasks(batch.tasks)
         samples = self._addon_samples(batch, mean)
