@@ -12,8 +12,10 @@ progresses the formula at every control step through the sub-step hook;
 ``primitive world`` = the bare :class:`PrimitiveWorld` on the same actions, no task (the
 hook's and the task env's cost is the difference). Per row: calls (env steps) per wall and per
 CPU second, control steps per call, and control steps per CPU second (what the primitives' own
-Python adds to robosuite's step). CPU time stays meaningful when other jobs load the machine
-(the load average is printed). Needs the extra lotus-rl[robosuite].
+Python adds to robosuite's step). Last, the labelling function's CPU time per call against a
+control step's, on a state reached by random actions (the labels run at every control step).
+CPU time stays meaningful when other jobs load the machine (the load average is printed).
+Needs the extra lotus-rl[robosuite].
 """
 
 from __future__ import annotations
@@ -25,7 +27,9 @@ from collections.abc import Callable
 
 import numpy as np
 
+from lotus.envs.robosuite import labels as lab
 from lotus.envs.robosuite import primitives as prim
+from lotus.envs.robosuite.manipulation_vec import make_suite_env
 from lotus.envs.robosuite.primitive_world import PrimitiveWorld
 from lotus.envs.robosuite.registration import make_robosuite_task_vec
 
@@ -81,6 +85,26 @@ def bench(task: str, low_steps: int, calls: int) -> list[tuple[str, float, float
     return rows
 
 
+def label_cost(task: str, calls: int = 300) -> tuple[float, float]:
+    """(ms of CPU per labelling call, ms per control step) on a state after random actions."""
+    env = make_suite_env(task)
+    env.reset()
+    rng = np.random.default_rng(0)
+    labelling = lab.task_info(task).labelling
+    for _ in range(20):
+        env.step(rng.uniform(-1, 1, 7))
+    cpu = time.process_time()
+    for _ in range(calls):
+        labelling(env)
+    per_label = (time.process_time() - cpu) / calls
+    cpu = time.process_time()
+    for _ in range(40):
+        env.step(rng.uniform(-1, 1, 7))
+    per_step = (time.process_time() - cpu) / 40
+    env.close()
+    return per_label * 1e3, per_step * 1e3
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", default="stack")
@@ -93,6 +117,9 @@ def main() -> None:
           "| control steps/s cpu |\n|---|---|---|---|---|")
     for name, wall, cpu, per_call, control in bench(args.task, args.low_steps, args.calls):
         print(f"| {name} | {wall:,.2f} | {cpu:,.2f} | {per_call:.1f} | {control:,.0f} |")
+    label_ms, step_ms = label_cost(args.task)
+    print(f"labelling: {label_ms:.2f} ms CPU a call, a control step {step_ms:.1f} ms "
+          f"({100 * label_ms / step_ms:.1f}%)")
 
 
 if __name__ == "__main__":
