@@ -117,35 +117,56 @@ def test_a_scripted_reach_and_grasp_gives_handle_reached_and_handle_grasped() ->
 # --------------------------------------------------------------------------- task and reward
 
 
+def press_the_lever(env: gym.Env, steps: int = 80) -> list[dict]:
+    """A scripted press with the hand's own servos: the palm to just above and beside the
+    lever's end, then down by 0.25 m over 60 steps (the inverse kinematics redone every 5
+    steps), which turns the latch (its end goes down as it turns); the step infos."""
+    inner = env.unwrapped
+    action = reach_action(inner, (0.05, -0.03, 0.07))
+    infos = []
+    for _ in range(40):
+        infos.append(env.step(action)[-1])
+    for k in range(steps):
+        if k % 5 == 0:
+            action = reach_action(inner, (0.05, -0.03, 0.07 - 0.25 * min(1.0, k / 60)))
+        infos.append(env.step(action)[-1])
+    return infos
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_hand_turns_the_latch_by_pressing_the_lever(seed: int) -> None:
+    env = AdroitDoorEnv()
+    env.reset(seed=seed)
+    labels = [info["label"] for info in press_the_lever(env)]
+    turned = next(t for t, label in enumerate(labels) if "latch_turned" in label)
+    assert any("handle_reached" in label for label in labels[: turned + 1])
+    assert env.world.latch.max() >= lab.LATCH_TURNED and env.world.hinge[0] < 0.2
+
+
 def test_reach_then_latch_then_door_satisfies_the_task_with_the_task_reward() -> None:
-    """The whole TL-MDP on real dynamics: the hand reaches the handle (its own servos), then
-    generalised forces on the latch and the hinge turn the latch and swing the door open."""
+    """The whole TL-MDP on real dynamics: the hand reaches the handle and turns the latch
+    with its own servos (press_the_lever), then a generalised force on the hinge swings the
+    door open (a scripted pull slips off the lever)."""
     env = gym.make("lotus/AdroitDoor-v0")
     _, info = env.reset(seed=2)
-    phi = parse(lab.TASK)
-    assert info["formula"] == phi
+    assert info["formula"] == parse(lab.TASK)
     inner = env.unwrapped
     world, d = inner.world, inner.door_env.data
     m = inner.door_env.model
-    latch_dof = m.jnt_dofadr[m.joint("latch").id]
     hinge_dof = m.jnt_dofadr[m.joint("door_hinge").id]
-    reach = reach_action(inner)
-    for _ in range(50):
-        _, reward, terminated, _, info = env.step(reach)
-        if "handle_reached" in info["label"]:
-            break
-    assert info["formula"] == parse("F (latch_turned & F door_open)")
+    formulas = [info["formula"] for info in press_the_lever(env)]
+    assert parse("F (latch_turned & F door_open)") in formulas
+    assert formulas[-1] == parse("F door_open")
     # Then the arm back to its start pose and pulled back (ARTz at its lowest), out of the
     # door's way: the door swings towards the hand.
     door = inner.door_env
     away = (-door.act_mean / door.act_rng).astype(np.float32)  # every joint's target at 0
     away[0] = -1.0
-    for phase, (dof, torque) in enumerate(((latch_dof, 15.0), (hinge_dof, 60.0))):
-        for _ in range(150):
-            d.qfrc_applied[dof] = torque
-            _, reward, terminated, _, info = env.step(away)
-            if terminated or (phase == 0 and "latch_turned" in info["label"]):
-                break
+    for _ in range(150):
+        d.qfrc_applied[hinge_dof] = 60.0
+        _, reward, terminated, _, info = env.step(away)
+        if terminated:
+            break
     assert terminated and info["success"] and info["formula"] is TRUE
     assert world.hinge[0] >= lab.DOOR_OPEN
     dense = float(lab.door_reward(world.distance, world.hinge, world.speed_sq)[0])
