@@ -296,15 +296,22 @@ def test_a_pickled_primitive_env_steps_on_bit_identically_with_its_hook() -> Non
     robosuite env carries between control steps (lotus.envs.robosuite.snapshot)."""
     import pickle
 
-    envs = make(num_envs=2, primitive_episode_length=3)
+    envs = make(num_envs=1, primitive_episode_length=3)
     envs.reset(seed=6)
     rng = np.random.default_rng(0)
-    for _ in range(2):
-        envs.step(rng.uniform(-1, 1, (2, prim.action_size())).astype(np.float32))
+
+    def random_calls() -> np.ndarray:
+        return rng.uniform(-1, 1, (1, prim.action_size())).astype(np.float32)
+
+    def call(name: str, params: list[float] | tuple = ()) -> np.ndarray:
+        return prim.encode(name, params)[None]
+
+    envs.step(random_calls())
+    envs.step(call("grasp", [0.3, 0.0, -0.5, 0.2]))
     copy = pickle.loads(pickle.dumps(envs))
     assert copy.world.substep_hook.__self__ is copy  # the copy's hook progresses the copy
-    for _ in range(3):  # through the 3rd call's timeout and reset
-        actions = rng.uniform(-1, 1, (2, prim.action_size())).astype(np.float32)
+    # Through the 3rd call's timeout and reset, then an open and a random call.
+    for actions in (random_calls(), call("open"), random_calls()):
         a, b = envs.step(actions), copy.step(actions)
         assert np.array_equal(a[0]["obs"], b[0]["obs"]) and np.array_equal(a[1], b[1])
         assert np.array_equal(a[0]["task"], b[0]["task"]) and np.array_equal(a[3], b[3])
