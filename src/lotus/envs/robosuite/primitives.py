@@ -16,10 +16,11 @@ open        none                                    open the gripper (release)
 ==========  ======================================  ==========================================
 
 The state machines follow MAPLE's skills (facts of its robosuite fork's ``skills.py``, not its
-code): the phase is recomputed from the end-effector position at every control step (below the
-lift height and not over the target: rise; at the lift height: move over the target; over it:
-go to it), a target counts as reached within ``reach_threshold`` = 0.02 m, positions are
-rescaled from [-1, 1] to the workspace box, the push delta by ``(0.15, 0.15, 0.05)`` m. Ours:
+code): the phase is recomputed from the end-effector pose at every control step (below the
+lift height and not over the target: rise; at the lift height: move over the target; over it
+and turned as asked: go to it), a target counts as reached within ``reach_threshold`` = 0.02 m,
+positions are rescaled from [-1, 1] to the workspace box, the push delta by
+``(0.15, 0.15, 0.05)`` m. Ours:
 every primitive also holds the gripper's orientation (the one it had when the primitive started,
 or yaw-turned from the episode's start orientation for grasp and push), so that it does not drift
 over 150 calls; and the control-step limits are measured for robosuite 1.5's default OSC
@@ -172,7 +173,7 @@ class Primitive:
             return out
         goal = pos
         if self.name in ("reach", "grasp") or (self.name == "push" and not self._latched):
-            goal = self._approach(pos, self.target)
+            goal = self._approach(pos, rot, self.target)
         elif self.name == "push":
             goal = self.push_end
         if self.name == "grasp" and self._latched:
@@ -203,16 +204,20 @@ class Primitive:
 
     # ------------------------------------------------------------------ helpers
 
-    def _approach(self, pos: np.ndarray, target: np.ndarray) -> np.ndarray:
-        """MAPLE's phases toward ``target``: rise to the lift height, cross over, go down."""
+    def _approach(self, pos: np.ndarray, rot: np.ndarray, target: np.ndarray) -> np.ndarray:
+        """MAPLE's phases toward ``target``: rise to the lift height, cross over, and once over
+        it and turned as asked (fingers turning on the way down would hit the object), go
+        down."""
         th, lift = self.config.reach_threshold, self.config.lift_height
-        if np.linalg.norm(pos[:2] - target[:2]) < th:
+        if np.linalg.norm(pos[:2] - target[:2]) < th and self._turned(rot):
             return target
         if pos[2] >= lift - th:
             return np.array([target[0], target[1], lift])
         return np.array([pos[0], pos[1], lift])
 
+    def _turned(self, rot: np.ndarray) -> bool:
+        return bool(np.linalg.norm(rotation_error(self._rotation, rot)) < self.config.yaw_threshold)
+
     def _reached(self, pos: np.ndarray, rot: np.ndarray, target: np.ndarray) -> bool:
         close = np.linalg.norm(pos - target) < self.config.reach_threshold
-        turned = np.linalg.norm(rotation_error(self._rotation, rot)) < self.config.yaw_threshold
-        return bool(close and turned)
+        return bool(close and self._turned(rot))
