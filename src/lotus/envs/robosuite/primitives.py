@@ -37,8 +37,9 @@ PRIMITIVES: tuple[str, ...] = ("atomic", "reach", "grasp", "push", "open")
 PARAM_DIMS: dict[str, int] = {"atomic": 7, "reach": 3, "grasp": 4, "push": 7, "open": 0}
 PARAM_DIM = max(PARAM_DIMS.values())
 # Control steps at most per call. Measured on Stack with robosuite 1.5's OSC (5 cm a step at
-# most): crossing the workspace at the lift height and descending takes 25-35 steps; closing the
-# Panda's fingers on a 4 cm cube takes ~6; opening them off it ~4.
+# most): a reach across the table, at the lift height and down, takes 20-35 steps, a grasp of
+# cube A ~20 (8 of them closing); opening the fingers on a held cube, it is still grasped for 6
+# steps (12 leave room for a larger object).
 MAX_SUBSTEPS: dict[str, int] = {"atomic": 1, "reach": 50, "grasp": 60, "push": 60, "open": 12}
 GRASP_CLOSE_STEPS = 8  # control steps the gripper closes for once the grasp target is reached
 OPEN_STEPS = 12
