@@ -53,11 +53,13 @@ class PrimitiveConfig:
     """Where the primitives may go and when they count as there (world frame, m).
 
     The workspace is MAPLE's default box widened to Cleanup's placements (x up to 0.16 m from
-    the table centre) and raised to the lift height; the table top is at z = 0.8.
+    the table centre) and NutAssembly's pegs (x = 0.23 m) and raised to the lift height; the
+    table top is at z = 0.8. (With the gripper pointing down the Panda reaches x ~0.23 m at the
+    lift height: a target beyond that ends the call at its step limit.)
     """
 
     workspace_low: tuple[float, float, float] = (-0.30, -0.30, 0.80)
-    workspace_high: tuple[float, float, float] = (0.20, 0.30, 0.95)
+    workspace_high: tuple[float, float, float] = (0.30, 0.30, 0.95)
     lift_height: float = 0.95
     reach_threshold: float = 0.02
     yaw_threshold: float = 0.2  # rad, the orientation counts as reached
