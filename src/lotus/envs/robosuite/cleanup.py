@@ -22,19 +22,16 @@ the bin, 1 in the bin) plus the push term ``1 - tanh(5 d_push)``.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from robosuite.environments.manipulation.manipulation_env import ManipulationEnv
-from robosuite.models.arenas import TableArena
 from robosuite.models.objects import BoxObject
-from robosuite.models.tasks import ManipulationTask
-from robosuite.utils.mjcf_utils import CustomMaterial
-from robosuite.utils.observables import Observable, sensor
-from robosuite.utils.placement_samplers import UniformRandomSampler
+from robosuite.utils.observables import sensor
 from robosuite.utils.transform_utils import convert_quat
 
 from lotus.envs.robosuite import labels as lab
+from lotus.envs.robosuite.tabletop import Placement, TableTaskEnv, fixed_body, wooden_box
 
 SPAM_HALF = (0.03, 0.0165, 0.02475)  # m
 JELLO_HALF = (0.042, 0.051, 0.015)  # m
@@ -49,56 +46,24 @@ PLACEMENT_Y = (-0.16, 0.16)
 def _bin_body(pos: np.ndarray) -> ET.Element:
     """The bin: a floor and four walls, fixed to the world at ``pos`` (the table body's centre
     height, so that the floor rises 1.5 cm above the table top, as in MAPLE's arena)."""
-    body = ET.Element("body", name="bin", pos=" ".join(f"{v:.4f}" for v in pos))
     hx, hy, hz = BIN_FLOOR_HALF
     wall = BIN_WALL_HEIGHT / 2
     parts = [((0.0, 0.0, hz), (hx, hy, hz)),
              ((0.0, hy, wall), (hx + 0.01, 0.01, wall)),
              ((0.0, -hy, wall), (hx + 0.01, 0.01, wall)),
              ((hx, 0.0, wall), (0.01, hy, wall)), ((-hx, 0.0, wall), (0.01, hy, wall))]
-    for k, (p, size) in enumerate(parts):
-        ET.SubElement(body, "geom", name=f"bin_g{k}", type="box", group="0",
-                      pos=" ".join(map(str, p)), size=" ".join(map(str, size)),
-                      friction="1 0.005 0.0001", rgba="0.72 0.56 0.38 1")
-    return body
+    return fixed_body("bin", pos, parts, "0.72 0.56 0.38 1")
 
 
-class Cleanup(ManipulationEnv):
+class Cleanup(TableTaskEnv):
     """Push the jello box to its target and put the spam can into the bin (one arm).
 
-    Arguments are robosuite's (as :class:`robosuite.environments.manipulation.stack.Stack`'s);
+    Arguments are robosuite's (:class:`~lotus.envs.robosuite.tabletop.TableTaskEnv`);
     ``reward_shaping=True`` gives the dense reward, else 1 on success.
     """
 
-    def __init__(self, robots: Any, env_configuration: str = "default",
-                 controller_configs: Any = None, gripper_types: Any = "default",
-                 base_types: Any = "default", initialization_noise: Any = "default",
-                 table_full_size: tuple[float, float, float] = (0.8, 0.8, 0.05),
-                 table_friction: tuple[float, float, float] = (1.0, 5e-3, 1e-4),
-                 use_camera_obs: bool = False, use_object_obs: bool = True,
-                 reward_scale: float | None = 1.0, reward_shaping: bool = True,
-                 placement_initializer: Any = None, has_renderer: bool = False,
-                 has_offscreen_renderer: bool = False, render_camera: str = "frontview",
-                 control_freq: float = 20, lite_physics: bool = True, horizon: int = 1000,
-                 ignore_done: bool = False, hard_reset: bool = True,
-                 camera_names: Any = "agentview", camera_heights: int = 256,
-                 camera_widths: int = 256, seed: int | None = None, **kwargs: Any) -> None:
-        self.table_full_size = table_full_size
-        self.table_friction = table_friction
-        self.table_offset = np.array((0, 0, 0.8))
-        self.reward_scale = reward_scale
-        self.reward_shaping = reward_shaping
-        self.use_object_obs = use_object_obs
-        self.placement_initializer = placement_initializer
-        super().__init__(
-            robots=robots, env_configuration=env_configuration,
-            controller_configs=controller_configs, base_types=base_types,
-            gripper_types=gripper_types, initialization_noise=initialization_noise,
-            use_camera_obs=use_camera_obs, has_renderer=has_renderer,
-            has_offscreen_renderer=has_offscreen_renderer, render_camera=render_camera,
-            control_freq=control_freq, lite_physics=lite_physics, horizon=horizon,
-            ignore_done=ignore_done, hard_reset=hard_reset, camera_names=camera_names,
-            camera_heights=camera_heights, camera_widths=camera_widths, seed=seed, **kwargs)
+    placement = Placement(PLACEMENT_X, PLACEMENT_Y, yaw=None, z_offset=0.01)
+    eef_objects = ("spam", "jello")
 
     # ------------------------------------------------------------------ geometry
 
@@ -160,61 +125,24 @@ class Cleanup(ManipulationEnv):
 
     # ------------------------------------------------------------------ model
 
-    def _load_model(self) -> None:
-        super()._load_model()
-        robot = self.robots[0]
-        robot.robot_model.set_base_xpos(
-            robot.robot_model.base_xpos_offset["table"](self.table_full_size[0]))
-        arena = TableArena(table_full_size=self.table_full_size,
-                           table_friction=self.table_friction, table_offset=self.table_offset)
-        arena.set_origin([0, 0, 0])
-        arena.worldbody.append(_bin_body(np.array(
-            [*self.bin_pos[:2], self.table_offset[2] - self.table_full_size[2] / 2])))
-        tex = {"type": "cube"}
-        mat = {"texrepeat": "1 1", "specular": "0.4", "shininess": "0.1"}
+    def _fixtures(self) -> list[ET.Element]:
+        return [_bin_body(np.array(
+            [*self.bin_pos[:2], self.table_offset[2] - self.table_full_size[2] / 2]))]
+
+    def _objects(self) -> list[BoxObject]:
         # robosuite 1.5 ships no Spam / Jello textures: red and green wood stand in.
-        self.spam = BoxObject(name="spam", size=SPAM_HALF, rgba=[1, 0, 0, 1],
-                              material=CustomMaterial(texture="WoodRed", tex_name="spam_tex",
-                                                      mat_name="spam_mat", tex_attrib=tex,
-                                                      mat_attrib=mat))
-        self.jello = BoxObject(name="jello", size=JELLO_HALF, rgba=[0, 1, 0, 1],
-                               material=CustomMaterial(texture="WoodGreen",
-                                                       tex_name="jello_tex",
-                                                       mat_name="jello_mat", tex_attrib=tex,
-                                                       mat_attrib=mat))
-        objects = [self.spam, self.jello]
-        if self.placement_initializer is not None:
-            self.placement_initializer.reset()
-            self.placement_initializer.add_objects(objects)
-        else:
-            self.placement_initializer = UniformRandomSampler(
-                name="ObjectSampler", mujoco_objects=objects, x_range=list(PLACEMENT_X),
-                y_range=list(PLACEMENT_Y), rotation=None, ensure_object_boundary_in_range=False,
-                ensure_valid_placement=True, reference_pos=self.table_offset, z_offset=0.01,
-                rng=self.rng)
-        self.model = ManipulationTask(mujoco_arena=arena,
-                                      mujoco_robots=[r.robot_model for r in self.robots],
-                                      mujoco_objects=objects)
+        self.spam = wooden_box("spam", SPAM_HALF, [1, 0, 0, 1], "WoodRed")
+        self.jello = wooden_box("jello", JELLO_HALF, [0, 1, 0, 1], "WoodGreen")
+        return [self.spam, self.jello]
 
     def _setup_references(self) -> None:
         super()._setup_references()
         self.spam_body_id = self.sim.model.body_name2id(self.spam.root_body)
         self.jello_body_id = self.sim.model.body_name2id(self.jello.root_body)
 
-    def _reset_internal(self) -> None:
-        super()._reset_internal()
-        if not self.deterministic_reset:
-            for pos, quat, obj in self.placement_initializer.sample().values():
-                self.sim.data.set_joint_qpos(obj.joints[0], np.concatenate([pos, quat]))
-
-    def _setup_observables(self) -> dict[str, Observable]:
-        observables = super()._setup_observables()
-        if not self.use_object_obs:
-            return observables
-        modality = "object"
-
-        # Positions and (xyzw) orientations of both objects, then the gripper-to-object and
-        # object-to-goal vectors (the goals are fixed, but relative vectors help the critic).
+    def _object_sensors(self, modality: str) -> list[Callable[..., np.ndarray]]:
+        # Positions and (xyzw) orientations of both objects, then the object-to-goal vectors
+        # (the goals are fixed, but relative vectors help the critic).
         @sensor(modality=modality)
         def spam_pos(obs_cache: dict[str, Any]) -> np.ndarray:
             return self.spam_pos
@@ -240,12 +168,4 @@ class Cleanup(ManipulationEnv):
         def jello_to_target(obs_cache: dict[str, Any]) -> np.ndarray:
             return np.array([*(self.push_target - self.jello_pos[:2]), 0.0])
 
-        sensors = [spam_pos, spam_quat, jello_pos, jello_quat, spam_to_bin, jello_to_target]
-        full = self._get_arm_prefixes(self.robots[0])
-        arm = self._get_arm_prefixes(self.robots[0], include_robot_name=False)
-        sensors += [self._get_obj_eef_sensor(f, f"{obj}_pos", f"{a}gripper_to_{obj}", modality)
-                    for a, f in zip(arm, full, strict=True) for obj in ("spam", "jello")]
-        for s in sensors:
-            observables[s.__name__] = Observable(name=s.__name__, sensor=s,
-                                                 sampling_rate=self.control_freq)
-        return observables
+        return [spam_pos, spam_quat, jello_pos, jello_quat, spam_to_bin, jello_to_target]

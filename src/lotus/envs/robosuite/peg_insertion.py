@@ -21,19 +21,16 @@ hole's mouth upright up to 0.85, inserted 1; the best stage counts, so it lies i
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from robosuite.environments.manipulation.manipulation_env import ManipulationEnv
-from robosuite.models.arenas import TableArena
 from robosuite.models.objects import BoxObject
-from robosuite.models.tasks import ManipulationTask
-from robosuite.utils.mjcf_utils import CustomMaterial
-from robosuite.utils.observables import Observable, sensor
-from robosuite.utils.placement_samplers import UniformRandomSampler
+from robosuite.utils.observables import sensor
 from robosuite.utils.transform_utils import convert_quat
 
 from lotus.envs.robosuite import labels as lab
+from lotus.envs.robosuite.tabletop import Placement, TableTaskEnv, fixed_body, wooden_box
 
 PEG_HALF = (0.015, 0.015, 0.05)  # m
 HOLE_HALF = 0.022  # m, half the opening's side
@@ -48,53 +45,21 @@ PLACEMENT_YAW = (-np.pi / 8, np.pi / 8)
 def _hole_body(pos: np.ndarray) -> ET.Element:
     """The hole: four walls around a square opening, fixed to the world, standing on the table
     top at ``pos``."""
-    body = ET.Element("body", name="hole", pos=" ".join(f"{v:.4f}" for v in pos))
     h, t, z = HOLE_HALF, HOLE_WALL / 2, HOLE_DEPTH / 2
     parts = [((0.0, h + t, z), (h + 2 * t, t, z)), ((0.0, -h - t, z), (h + 2 * t, t, z)),
              ((h + t, 0.0, z), (t, h, z)), ((-h - t, 0.0, z), (t, h, z))]
-    for k, (p, size) in enumerate(parts):
-        ET.SubElement(body, "geom", name=f"hole_g{k}", type="box", group="0",
-                      pos=" ".join(map(str, p)), size=" ".join(map(str, size)),
-                      friction="1 0.005 0.0001", rgba="0.3 0.3 0.8 1")
-    return body
+    return fixed_body("hole", pos, parts, "0.3 0.3 0.8 1")
 
 
-class PegInsertion(ManipulationEnv):
+class PegInsertion(TableTaskEnv):
     """Pick up the peg and insert it into the hole (one arm).
 
-    Arguments are robosuite's (as :class:`robosuite.environments.manipulation.stack.Stack`'s);
+    Arguments are robosuite's (:class:`~lotus.envs.robosuite.tabletop.TableTaskEnv`);
     ``reward_shaping=True`` gives the dense reward, else 1 on success.
     """
 
-    def __init__(self, robots: Any, env_configuration: str = "default",
-                 controller_configs: Any = None, gripper_types: Any = "default",
-                 base_types: Any = "default", initialization_noise: Any = "default",
-                 table_full_size: tuple[float, float, float] = (0.8, 0.8, 0.05),
-                 table_friction: tuple[float, float, float] = (1.0, 5e-3, 1e-4),
-                 use_camera_obs: bool = False, use_object_obs: bool = True,
-                 reward_scale: float | None = 1.0, reward_shaping: bool = True,
-                 placement_initializer: Any = None, has_renderer: bool = False,
-                 has_offscreen_renderer: bool = False, render_camera: str = "frontview",
-                 control_freq: float = 20, lite_physics: bool = True, horizon: int = 1000,
-                 ignore_done: bool = False, hard_reset: bool = True,
-                 camera_names: Any = "agentview", camera_heights: int = 256,
-                 camera_widths: int = 256, seed: int | None = None, **kwargs: Any) -> None:
-        self.table_full_size = table_full_size
-        self.table_friction = table_friction
-        self.table_offset = np.array((0, 0, 0.8))
-        self.reward_scale = reward_scale
-        self.reward_shaping = reward_shaping
-        self.use_object_obs = use_object_obs
-        self.placement_initializer = placement_initializer
-        super().__init__(
-            robots=robots, env_configuration=env_configuration,
-            controller_configs=controller_configs, base_types=base_types,
-            gripper_types=gripper_types, initialization_noise=initialization_noise,
-            use_camera_obs=use_camera_obs, has_renderer=has_renderer,
-            has_offscreen_renderer=has_offscreen_renderer, render_camera=render_camera,
-            control_freq=control_freq, lite_physics=lite_physics, horizon=horizon,
-            ignore_done=ignore_done, hard_reset=hard_reset, camera_names=camera_names,
-            camera_heights=camera_heights, camera_widths=camera_widths, seed=seed, **kwargs)
+    placement = Placement(PLACEMENT_X, PLACEMENT_Y, yaw=PLACEMENT_YAW, z_offset=0.002)
+    eef_objects = ("peg",)
 
     # ------------------------------------------------------------------ geometry
 
@@ -150,53 +115,20 @@ class PegInsertion(ManipulationEnv):
 
     # ------------------------------------------------------------------ model
 
-    def _load_model(self) -> None:
-        super()._load_model()
-        robot = self.robots[0]
-        robot.robot_model.set_base_xpos(
-            robot.robot_model.base_xpos_offset["table"](self.table_full_size[0]))
-        arena = TableArena(table_full_size=self.table_full_size,
-                           table_friction=self.table_friction, table_offset=self.table_offset)
-        arena.set_origin([0, 0, 0])
-        arena.worldbody.append(_hole_body(self.hole_pos))
-        self.peg = BoxObject(name="peg", size=PEG_HALF, rgba=[0.8, 0.5, 0.2, 1],
-                             material=CustomMaterial(texture="WoodLight", tex_name="peg_tex",
-                                                     mat_name="peg_mat",
-                                                     tex_attrib={"type": "cube"},
-                                                     mat_attrib={"texrepeat": "1 1",
-                                                                 "specular": "0.4",
-                                                                 "shininess": "0.1"}))
-        if self.placement_initializer is not None:
-            self.placement_initializer.reset()
-            self.placement_initializer.add_objects([self.peg])
-        else:
-            self.placement_initializer = UniformRandomSampler(
-                name="ObjectSampler", mujoco_objects=[self.peg], x_range=list(PLACEMENT_X),
-                y_range=list(PLACEMENT_Y), rotation=list(PLACEMENT_YAW),
-                ensure_object_boundary_in_range=False, ensure_valid_placement=True,
-                reference_pos=self.table_offset, z_offset=0.002, rng=self.rng)
-        self.model = ManipulationTask(mujoco_arena=arena,
-                                      mujoco_robots=[r.robot_model for r in self.robots],
-                                      mujoco_objects=[self.peg])
+    def _fixtures(self) -> list[ET.Element]:
+        return [_hole_body(self.hole_pos)]
+
+    def _objects(self) -> list[BoxObject]:
+        self.peg = wooden_box("peg", PEG_HALF, [0.8, 0.5, 0.2, 1], "WoodLight")
+        return [self.peg]
 
     def _setup_references(self) -> None:
         super()._setup_references()
         self.peg_body_id = self.sim.model.body_name2id(self.peg.root_body)
 
-    def _reset_internal(self) -> None:
-        super()._reset_internal()
-        if not self.deterministic_reset:
-            for pos, quat, obj in self.placement_initializer.sample().values():
-                self.sim.data.set_joint_qpos(obj.joints[0], np.concatenate([pos, quat]))
-
-    def _setup_observables(self) -> dict[str, Observable]:
-        observables = super()._setup_observables()
-        if not self.use_object_obs:
-            return observables
-        modality = "object"
-
+    def _object_sensors(self, modality: str) -> list[Callable[..., np.ndarray]]:
         # The peg's position and (xyzw) orientation, the hole's position and the peg's bottom
-        # relative to the hole's mouth, then the gripper-to-peg vector.
+        # relative to the hole's mouth.
         @sensor(modality=modality)
         def peg_pos(obs_cache: dict[str, Any]) -> np.ndarray:
             return self.peg_pos
@@ -213,12 +145,4 @@ class PegInsertion(ManipulationEnv):
         def peg_to_hole(obs_cache: dict[str, Any]) -> np.ndarray:
             return self.hole_pos + np.array([0.0, 0.0, HOLE_DEPTH]) - self.peg_bottom
 
-        sensors = [peg_pos, peg_quat, hole_pos, peg_to_hole]
-        full = self._get_arm_prefixes(self.robots[0])
-        arm = self._get_arm_prefixes(self.robots[0], include_robot_name=False)
-        sensors += [self._get_obj_eef_sensor(f, "peg_pos", f"{a}gripper_to_peg", modality)
-                    for a, f in zip(arm, full, strict=True)]
-        for s in sensors:
-            observables[s.__name__] = Observable(name=s.__name__, sensor=s,
-                                                 sampling_rate=self.control_freq)
-        return observables
+        return [peg_pos, peg_quat, hole_pos, peg_to_hole]
