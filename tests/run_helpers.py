@@ -1,8 +1,10 @@
-"""Helpers shared by the tests that compare training runs (resume, determinism)."""
+"""Helpers shared by the tests that compare training runs (resume, determinism) and by the
+tests that train every encoder on an environment at a tiny budget."""
 
 from __future__ import annotations
 
 import csv
+import math
 
 import torch
 
@@ -55,3 +57,40 @@ def resume_in_new_process(cut_dir, weights_path) -> None:
     """)
     # A guard against a hang, not a timing: generous, for a loaded machine.
     subprocess.run([sys.executable, "-c", script], check=True, timeout=900)
+
+
+def _encoder_got_a_gradient(agent) -> bool:
+    grads = [p.grad for p in agent.encoder.parameters() if p.requires_grad]
+    return any(g is not None and bool(g.abs().sum() > 0) for g in grads)
+
+
+def _check_addon(encoder: str, row: dict[str, float]) -> None:
+    """LOTUS's add-on logged its losses (TLPG, bisimulation, dynamics), all finite; no other
+    encoder logs them."""
+    losses = {k: v for k, v in row.items() if k in ("tlpg_loss", "bisim_loss", "dynamics_loss")}
+    if encoder == "lotus":
+        assert len(losses) == 3 and all(math.isfinite(v) for v in losses.values()), row
+    else:
+        assert not losses
+
+
+def assert_trained_under_ppo(run, encoder: str, frames: int) -> None:
+    """A tiny PPO run of ``encoder`` (a registry name or ``lotus``) took its frames with finite
+    losses, and its task encoder (if it has one) got a gradient."""
+    last = run.history[-1]
+    assert last["frames"] == frames and math.isfinite(last["policy_loss"])
+    assert math.isfinite(last["value_loss"]) and last["grad_norm"] > 0
+    if run.agent.task_dim:  # "none" has no task encoder
+        assert _encoder_got_a_gradient(run.agent)
+    _check_addon(encoder, last)
+
+
+def assert_trained_under_sac(run, encoder: str) -> None:
+    """A tiny SAC run took gradient steps with finite losses, and the critic loss reached the
+    task encoder (if it has one)."""
+    last = run.history[-1]
+    assert last["gradient_steps"] > 0 and math.isfinite(last["q1_loss"])
+    assert math.isfinite(last["actor_loss"])
+    if run.agent.task_dim:
+        assert last["encoder_grad_norm"] > 0
+    _check_addon(encoder, last)

@@ -6,14 +6,13 @@ encoder's parameters get a gradient."""
 
 from __future__ import annotations
 
-import math
-
 import pytest
 import torch
 
 import lotus.encoders
 from lotus.experiments.config import Config
 from lotus.experiments.train import train
+from run_helpers import assert_trained_under_ppo, assert_trained_under_sac
 
 ENCODERS = [*sorted(lotus.encoders.available()), "lotus"]  # lotus: RGTN with LOTUS's add-on
 ENV = {"name": "faucet", "num_envs": 2, "options": {"instance": 0, "episode_length": 8}}
@@ -36,49 +35,25 @@ def tiny(out, algo: str, encoder: str, env: dict = ENV) -> Config:
     return Config.from_dict(data)
 
 
-def _encoder_got_a_gradient(agent: torch.nn.Module) -> bool:
-    grads = [p.grad for p in agent.encoder.parameters() if p.requires_grad]
-    return any(g is not None and bool(g.abs().sum() > 0) for g in grads)
-
-
-def _check_addon(encoder: str, row: dict[str, float]) -> None:
-    """LOTUS's add-on logged its losses (TLPG, bisimulation, dynamics), all finite."""
-    losses = {k: v for k, v in row.items() if k in ("tlpg_loss", "bisim_loss", "dynamics_loss")}
-    if encoder == "lotus":
-        assert len(losses) == 3 and all(math.isfinite(v) for v in losses.values()), row
-    else:
-        assert not losses
-
-
 @pytest.mark.parametrize("encoder", ENCODERS)
 def test_every_encoder_trains_on_the_faucet_under_ppo(tmp_path, encoder):
     torch.set_num_threads(1)
     run = train(tiny(tmp_path / encoder, "ppo", encoder))
-    last = run.history[-1]
-    assert last["frames"] == 32 and math.isfinite(last["policy_loss"])
-    assert math.isfinite(last["value_loss"]) and last["grad_norm"] > 0
-    if run.agent.task_dim:  # "none" has no task encoder
-        assert _encoder_got_a_gradient(run.agent)
-    _check_addon(encoder, last)
+    assert_trained_under_ppo(run, encoder, frames=32)
 
 
 @pytest.mark.parametrize("encoder", ENCODERS)
 def test_every_encoder_trains_on_the_faucet_under_sac(tmp_path, encoder):
     torch.set_num_threads(1)
     run = train(tiny(tmp_path / encoder, "sac", encoder))
-    last = run.history[-1]
-    assert last["gradient_steps"] > 0 and math.isfinite(last["q1_loss"])
-    assert math.isfinite(last["actor_loss"])
-    if run.agent.task_dim:  # the critic loss reaches the task encoder
-        assert last["encoder_grad_norm"] > 0
-    _check_addon(encoder, last)
+    assert_trained_under_sac(run, encoder)
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_lotus_trains_on_the_adroit_door(tmp_path, algo):
     torch.set_num_threads(1)
     run = train(tiny(tmp_path / algo, algo, "lotus", DOOR))
-    last = run.history[-1]
-    assert last["frames"] == 32
-    assert math.isfinite(last["policy_loss" if algo == "ppo" else "q1_loss"])
-    _check_addon("lotus", last)
+    if algo == "ppo":
+        assert_trained_under_ppo(run, "lotus", frames=32)
+    else:
+        assert_trained_under_sac(run, "lotus")
