@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The main job: install into .venv, train RGTN on LetterWorld (about 10 minutes on one core),
+# The main job: install into .venv, train RGTN on LetterWorld (9.6 minutes from a fresh clone on the
+# 2-core machine, install included),
 # evaluate it on the i.i.d. and Depth-up splits of the partially-ordered tasks, print the table,
 # and leave a learning-curve PNG and a GIF of a few evaluation episodes. The world is LTL2Action's
 # Letter-7x7-v3 setting (one fixed map, agent-centred view). Rerunning resumes the run.
@@ -24,11 +25,11 @@ $lotus plot "$out" >/dev/null
 import json, sys
 from pathlib import Path
 run = Path(sys.argv[1])
-print(f"\n{'split':<24}{'success':>9}{'return':>16}{'disc. return':>16}")
+print(f"\n{'split':<32}{'success':>9}{'return':>16}{'disc. return':>16}")
 for name, split in (("i.i.d.", "Eventually_1_5_1_4"), ("Depth-up", "Eventually_10_15_1_4")):
     r = json.loads((run / f"eval-{split}.json").read_text())
     ret, disc = r["return"], r["discounted_return"]
-    print(f"{name + ' ' + split:<24}{r['success_rate']:>9.2f}"
+    print(f"{name + ' ' + split:<32}{r['success_rate']:>9.2f}"
           f"{ret['mean']:>9.2f} ± {ret['std']:<4.2f}{disc['mean']:>9.2f} ± {disc['std']:<4.2f}")
 PY
 echo
