@@ -9,7 +9,7 @@ import pytest
 from lotus.cli import main
 from lotus.experiments.config import Config
 from lotus.experiments.logger import read_csv
-from lotus.experiments.report.run_plot import panels_of
+from lotus.experiments.report.run_plot import comparison_scale, panels_of
 from lotus.experiments.train import train
 
 
@@ -58,3 +58,11 @@ def test_runs_are_compared_on_chosen_columns_and_bad_columns_are_named(lotus_run
     with pytest.raises(SystemExit):
         main(["plot", str(lotus_run), str(lotus_run)])  # two runs, no --columns
     assert "comparing runs needs --columns and --out" in capsys.readouterr().err
+
+
+def test_a_compared_critic_value_below_zero_gets_a_symlog_axis_not_a_log_one():
+    # An underestimating critic logs Q < 0; on a log axis its whole line would vanish.
+    assert comparison_scale("q1", [2.0, 23.0]) == "log"
+    assert comparison_scale("q1", [-0.5, 23.0]) == "symlog"
+    assert comparison_scale("encoder_grad_norm", [0.0, 1.0]) == "symlog"
+    assert comparison_scale("success_rate", [0.0, 0.5]) == "linear"

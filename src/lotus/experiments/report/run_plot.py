@@ -91,6 +91,15 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
 LOG_SCALED = ("grad_norm", "q1", "q2", "psi_norm")  # columns whose runaway a log axis shows
 
 
+def comparison_scale(column: str, values: list[float]) -> str:
+    """The y scale of ``column`` in :func:`plot_runs`: ``log`` for the runaway-prone columns,
+    ``symlog`` when such a column also goes to zero or below (a critic that underestimates logs a
+    negative Q, which a log axis would silently drop), ``linear`` for every other column."""
+    if not any(column.startswith(k) or column.endswith(k) for k in LOG_SCALED):
+        return "linear"
+    return "log" if all(v > 0 for v in values) else "symlog"
+
+
 def plot_runs(run_dirs: list[str | Path], columns: list[str], out: str | Path,
               labels: list[str] | None = None) -> Path:
     """Several runs on shared axes, one panel per column against frames; ``labels`` default to
@@ -112,12 +121,17 @@ def plot_runs(run_dirs: list[str | Path], columns: list[str], out: str | Path,
     fig, axes = plt.subplots(len(columns), 1, figsize=(8, 2.4 * len(columns)), sharex=True,
                              squeeze=False)
     for ax, column in zip(axes[:, 0], columns, strict=True):
+        values = []
         for rows, label in zip(data, labels, strict=True):
             points = [(r["frames"], r[column]) for r in rows
-                      if column in r and not math.isnan(r[column])]
+                      if column in r and math.isfinite(r[column])]
             if points:
                 ax.plot(*zip(*points, strict=True), label=label, linewidth=1.2)
-        if any(column.startswith(k) or column.endswith(k) for k in LOG_SCALED):
+                values += [v for _, v in points]
+        scale = comparison_scale(column, values)
+        if scale == "symlog":
+            ax.set_yscale("symlog", linthresh=1.0)
+        elif scale == "log":
             ax.set_yscale("log")
         ax.set_title(column, fontsize=10, loc="left")
         ax.grid(alpha=0.3)
