@@ -1,15 +1,11 @@
 name: zones
 env: zones
 encoders:
+- none
+- rgcn
+- deepltl
 - rgtn
 - lotus
-- rgcn
-- none
-- deepltl
-- cdfa
-- lstm
-- hgt
-- transformer
 task_types:
 - avoidance
 - partially_ordered
