@@ -114,6 +114,11 @@ def test_each_environment_starts_from_its_published_settings(tmp_path) -> None:
     assert (cfg.ppo.epochs, cfg.ppo.gamma, cfg.ppo.num_steps) == (3, 0.99, 4096)
     assert resolve(None, ["env.options.fixed_map=false"]).env.options["fixed_map"] is False
     assert resolve(None, **{"env.name": "zones"}).ppo.num_steps == 4096
+    # The DexArt-like envs train with DexArt's PPO, not LetterWorld's 17-step horizon.
+    for env in ("toilet", "trashcan", "faucet", "dispenser", "adroit_door"):
+        hand = resolve(None, **{"env.name": env}).ppo
+        assert (hand.num_steps, hand.batch_size, hand.epochs, hand.gamma) == (250, 500, 10, 0.99)
+        assert (hand.ent_coef, hand.norm_adv, hand.clip_vloss) == (0.0, True, False)
 
 
 def test_a_key_given_twice_in_a_config_file_is_an_error_naming_it(tmp_path):

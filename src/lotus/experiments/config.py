@@ -447,9 +447,12 @@ def _check_unused_section(cfg: Config) -> None:
                               f"{cfg.algo.name!r}: it would have no effect")
 
 
-# The published settings of each environment (DESIGN.md, "Reference settings"), applied between
+# The published settings of each environment (docs/architecture.md), applied between
 # the defaults and the config file when ``env.name`` is that environment, so that
 # ``lotus train --env zones`` trains with ZoneEnv's PPO settings, not LetterWorld's.
+DEXART_PPO: dict[str, Any] = {"num_steps": 250, "batch_size": 500, "epochs": 10, "lr": 3e-4,
+                              "gamma": 0.99, "gae_lambda": 0.95, "ent_coef": 0.0,
+                              "clip_vloss": False, "norm_adv": True}
 ENV_PRESETS: dict[str, dict[str, Any]] = {
     # LTL2Action's Letter-7x7-v3: one fixed map, agent-centred view. With a new map every episode
     # RGTN stayed near 0.35 success after 1.1M frames (results/learning-check/).
@@ -458,13 +461,20 @@ ENV_PRESETS: dict[str, dict[str, Any]] = {
                       "ent_coef": 0.003},
               "env": {"tasks": "Until_1_2_1_1"}, "frames": 22_000_000},
     # The DexArt-like categories: their three-stage task (lotus.envs.dexart.labels.default_task;
-    # written out so that reading a config imports no MuJoCo; a test checks they agree).
-    "toilet": {"env": {"tasks": "F (lid_approached & F (lid_grasped & F lid_opened))"}},
-    "trashcan": {"env": {"tasks": "F (lid_approached & F (lid_grasped & F lid_opened))"}},
-    "faucet": {"env": {"tasks": "F (handle_approached & F (handle_grasped & F handle_turned))"}},
-    "dispenser": {"env": {"tasks": "F (pump_approached & F (pump_grasped & F pump_pressed))"}},
+    # written out so that reading a config imports no MuJoCo; a test checks they agree), and
+    # DexArt's PPO (Stable-Baselines3's defaults with its train script's lr, 10 epochs and
+    # minibatch 500; one 250-step episode per env per rollout).
+    "toilet": {"env": {"tasks": "F (lid_approached & F (lid_grasped & F lid_opened))"},
+               "ppo": DEXART_PPO},
+    "trashcan": {"env": {"tasks": "F (lid_approached & F (lid_grasped & F lid_opened))"},
+                 "ppo": DEXART_PPO},
+    "faucet": {"env": {"tasks": "F (handle_approached & F (handle_grasped & F handle_turned))"},
+               "ppo": DEXART_PPO},
+    "dispenser": {"env": {"tasks": "F (pump_approached & F (pump_grasped & F pump_pressed))"},
+                  "ppo": DEXART_PPO},
     # gymnasium-robotics' AdroitHandDoor (lotus.envs.adroit.labels.TASK, written out likewise).
-    "adroit_door": {"env": {"tasks": "F (handle_reached & F (latch_turned & F door_open))"}},
+    "adroit_door": {"env": {"tasks": "F (handle_reached & F (latch_turned & F door_open))"},
+                    "ppo": DEXART_PPO},
     # The robosuite tasks (lotus.envs.robosuite.labels.TASKS; written out so that reading a
     # config imports no robosuite; a test checks they agree). φ_cleanup is the paper's.
     "stack": {"env": {"tasks": "F (cube_grasped & F (cube_lifted & F cube_stacked))"}},
