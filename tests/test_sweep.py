@@ -65,9 +65,10 @@ def test_runs_are_seed_major_with_their_splits() -> None:
     assert len(ids) == 16 and ids[8].endswith("-s2")
     by_id = {r.run_id: r for r in spec.runs("/x")}
     # `long` exists for partially-ordered LetterWorld tasks only.
-    assert [s for s, _ in by_id["none-avoidance-s1"].eval_splits] == ["iid", "depth"]
+    assert [s for s, _, _ in by_id["none-avoidance-s1"].eval_splits] == ["iid", "depth"]
     assert by_id["rgcn-partially_ordered-s2"].eval_splits == (
-        ("iid", "Eventually_1_5_1_4"), ("depth", "Eventually_10_15_1_4"), ("long", "Long_25_35"))
+        ("iid", "Eventually_1_5_1_4", {}), ("depth", "Eventually_10_15_1_4", {}),
+        ("long", "Long_25_35", {}))
     cfg = by_id["rgcn-partially_ordered-s2"].build_config()
     assert (cfg.env.tasks, cfg.seed, cfg.frames, cfg.env.num_envs) == (
         "Eventually_1_5_1_4", 2, 1024, 4)
@@ -180,8 +181,8 @@ def test_the_shipped_sweep_files_are_valid(path: Path) -> None:
 
     from lotus import encoders
     from lotus.envs.tasks import check_task
-    from lotus.experiments.config import resolve_variant
-    from lotus.experiments.sweep_spec import load_sweep
+    from lotus.experiments.config import ENV_PRESETS, resolve_variant
+    from lotus.experiments.sweep_spec import INSTANCE_SPLITS, load_sweep
     from lotus.ltl.splits import env_propositions, split_sampler, splits
     from lotus.ltl.vocabulary import Vocabulary
 
@@ -191,14 +192,20 @@ def test_the_shipped_sweep_files_are_valid(path: Path) -> None:
     assert len({r.config["out"] for r in runs}) == len(runs)
     # A misspelt eval split is skipped per task type, so one no task type has would vanish.
     for split in spec.eval.splits:
-        assert any(split in dict(r.eval_splits) for r in runs), split
+        assert any(split in {s for s, _, _ in r.eval_splits} for r in runs), split
+    if spec.env in INSTANCE_SPLITS:  # one task, the category's own; splits are object sets
+        for run in runs:
+            cfg = run.build_config()
+            assert cfg.env.tasks == ENV_PRESETS[spec.env]["env"]["tasks"]
+            assert run.task_type == spec.env
+        return
     vocab = Vocabulary(env_propositions(spec.env))
     built, samplers = set(), set()
     for run in runs:
         cfg = run.build_config()  # the stored dict, read back and validated as a run reads it
         assert (cfg.env.name, cfg.seed, cfg.frames) == (spec.env, run.seed, spec.frames)
         assert cfg.env.tasks == splits(spec.env, run.task_type, "iid")
-        samplers |= {(run.task_type, split) for split, _ in (("iid", None), *run.eval_splits)}
+        samplers |= {(run.task_type, split) for split, *_ in (("iid",), *run.eval_splits)}
         # Encoder options only meet the encoder when a run starts: build each kind once now.
         encoder, _ = resolve_variant(cfg)
         key = (encoder, repr(sorted(cfg.encoder.options.items())))

@@ -28,7 +28,7 @@ SWEEP["base"] = {**SWEEP["base"], "ppo": {"num_steps": 16, "batch_size": 32}}
 @pytest.fixture(scope="module")
 def run(tmp_path_factory) -> RunSpec:
     (spec,) = parse_sweep(SWEEP).runs(tmp_path_factory.mktemp("sweep"))
-    assert [s for s, _ in spec.eval_splits] == ["iid", "conjuncts"]
+    assert [s for s, _, _ in spec.eval_splits] == ["iid", "conjuncts"]
     return spec
 
 
@@ -47,7 +47,7 @@ def test_a_split_the_method_refuses_is_recorded_and_the_run_is_done(run) -> None
 def test_any_other_error_while_evaluating_fails_the_run(run) -> None:
     # A split LetterWorld cannot pose (an unlabelled proposition): UnsupportedTaskError is a
     # ValueError too, and the old `except ValueError` recorded it as "not evaluated", run done.
-    bad = dataclasses.replace(run, eval_splits=(*run.eval_splits, ("typo", "F zebra")))
+    bad = dataclasses.replace(run, eval_splits=(*run.eval_splits, ("typo", "F zebra", {})))
     record = run_one(bad, episodes=2, eval_seed=0)  # resumes the finished run: evaluation only
     assert record["status"] == "failed" and "eval" not in record
     assert record["error"].startswith("UnsupportedTaskError: task 'F zebra' uses ['zebra']")

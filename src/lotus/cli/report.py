@@ -113,6 +113,11 @@ LONG_NOTE = ("Total return, mean ± std over the episodes of all seeds, by numbe
              "T (an episode that took longer counts 0, what a LetterWorld timeout gives).")
 
 
+SUCCESS_NOTE = ("Success rate (the task satisfied within the episode), mean ± std over the "
+                "training seeds (population std), each seed's rate over its evaluation episodes; "
+                "the paper's manipulation table has no No-LTL row.")
+
+
 def _limits(text: str) -> list[int]:
     """``--long-limits``: comma-separated positive step counts."""
     limits = []
@@ -151,6 +156,14 @@ def report_main(argv: Sequence[str]) -> int:
     sections.append(f"## 1. Generalisation (Table III)\n\n{gen_md}\n\n{gen_note}\n\n"
                     f"Files: [generalisation.md](generalisation.md), "
                     f"[generalisation.csv](generalisation.csv)")
+
+    # 1b. The manipulation table: success rate on seen and unseen objects
+    success_md = tables.success_markdown(gen, paper=args.paper)
+    if success_md:
+        (out / "success.md").write_text(
+            f"## Success rate on seen and unseen objects\n\n{success_md}\n\n{SUCCESS_NOTE}\n")
+        sections.append(f"## 1b. Success rate on seen and unseen objects\n\n{success_md}\n\n"
+                        f"{SUCCESS_NOTE}\n\nFile: [success.md](success.md)")
 
     # 2. Significance (Tables V-VI)
     sig = significance.significance_rows(sweep, args.reference)

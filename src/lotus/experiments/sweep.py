@@ -50,7 +50,7 @@ def read_record(run_dir: Path) -> dict[str, Any] | None:
 def is_done(run: RunSpec, frames: int) -> bool:
     record = read_record(Path(run.config["out"]))
     return bool(record and record.get("status") == "done" and record.get("frames", 0) >= frames
-                and {s for s, _ in run.eval_splits} <= set(record.get("eval", {})))
+                and {s for s, _, _ in run.eval_splits} <= set(record.get("eval", {})))
 
 
 def is_running_elsewhere(run: RunSpec) -> bool:
@@ -105,13 +105,13 @@ def run_one(run: RunSpec, episodes: int, eval_seed: int, eval_num_envs: int | No
         result = train(cfg, resume=(run_dir / CHECKPOINT).exists())
         configure_torch(cfg)
         evals: dict[str, Any] = {}
-        for split, sampler in run.eval_splits:
+        for split, sampler, env_options in run.eval_splits:
             start = time.perf_counter()
             try:
                 with torch.inference_mode():
                     out = evaluate(result.agent, result.config, tasks=sampler,
                                    episodes=episodes, seed=eval_seed, num_envs=eval_num_envs,
-                                   keep_episodes=True)
+                                   keep_episodes=True, env_options=env_options)
             except AutomatonTooLargeError as error:
                 # The one refusal that leaves a run done: an automaton baseline (dfa, cdfa,
                 # deepltl) will not build a task's automaton past its state bound (LetterWorld's

@@ -14,8 +14,11 @@
     cpus_per_run: 1                  # what a run asks the pool (or Ray) for
 
 Splits are the names of ``lotus.ltl.splits`` for the environment and task type; a split a task
-type lacks (``long`` for avoidance) is skipped for it. Every key is checked when the file is read:
-a typo is a ``ConfigError`` naming the key, not a failure an hour into the sweep.
+type lacks (``long`` for avoidance) is skipped for it. The DexArt-like categories (``toilet``,
+``trashcan``, ``faucet``, ``dispenser``) generalise over object instances instead of tasks: their
+one task type is the category itself (its three-stage task), and their splits are ``seen`` and
+``unseen``, the env option ``objects`` (``INSTANCE_SPLITS``). Every key is checked when the file
+is read: a typo is a ``ConfigError`` naming the key, not a failure an hour into the sweep.
 """
 
 from __future__ import annotations
@@ -35,6 +38,11 @@ from lotus.experiments.config import (
 from lotus.ltl.splits import TASK_TYPES, splits
 
 DEFAULT_VARIANT = "default"
+# Environments whose evaluation splits are sets of object instances (env options), not task
+# samplers: the category is the task type, the task is its preset's formula.
+INSTANCE_SPLITS: dict[str, dict[str, dict[str, Any]]] = {
+    category: {"seen": {"objects": "seen"}, "unseen": {"objects": "unseen"}}
+    for category in ("toilet", "trashcan", "faucet", "dispenser")}
 _KEYS = ("name", "env", "encoders", "task_types", "seeds", "frames", "base", "variants", "eval",
          "cpus_per_run")
 _EVAL_KEYS = ("episodes", "seed", "splits", "num_envs")
@@ -58,7 +66,8 @@ class RunSpec:
     seed: int
     variant: str
     config: dict[str, Any] = field(repr=False)  # Config.to_dict() of the run
-    eval_splits: tuple[tuple[str, str], ...]  # (split name, sampler name)
+    # (split name, tasks: a sampler name or formula, env options over the training ones)
+    eval_splits: tuple[tuple[str, str, dict[str, Any]], ...]
 
     def build_config(self) -> Config:
         return validate(Config.from_dict(self.config))
@@ -93,7 +102,10 @@ class SweepSpec:
         update(cfg, self.base, prefix="base.")
         update(cfg, self.variants[variant], prefix=f"variants.{variant}.")
         cfg.env.name = self.env
-        cfg.env.tasks = splits(self.env, task_type, "iid")
+        instance_splits = INSTANCE_SPLITS.get(self.env)
+        if instance_splits is None:
+            cfg.env.tasks = splits(self.env, task_type, "iid")
+        # else: the category's own task, from its preset (the base may still override it)
         cfg.encoder.name = encoder
         cfg.seed = seed
         cfg.frames = self.frames
@@ -102,8 +114,11 @@ class SweepSpec:
         validate(cfg)
         eval_splits = []
         for split in self.eval.splits:
+            if instance_splits is not None:
+                eval_splits.append((split, cfg.env.tasks, dict(instance_splits[split])))
+                continue
             try:
-                eval_splits.append((split, splits(self.env, task_type, split)))
+                eval_splits.append((split, splits(self.env, task_type, split), {}))
             except ValueError:  # this task type has no such split (``long`` for avoidance)
                 continue
         return RunSpec(run_id, encoder, task_type, seed, variant, cfg.to_dict(),
@@ -136,7 +151,10 @@ def parse_sweep(data: dict[str, Any], where: str = "sweep") -> SweepSpec:
         if name not in known and "+" not in name:
             raise ConfigError(f"{where}: sweep key 'encoders': unknown encoder {name!r} "
                               f"(available: {', '.join(sorted(known))})")
-    task_types = _list(data, "task_types", str, default=list(TASK_TYPES))
+    env = str(data.get("env", Config().env.name))
+    instance_splits = INSTANCE_SPLITS.get(env)
+    task_types = _list(data, "task_types", str,
+                       default=list(TASK_TYPES) if instance_splits is None else [env])
     seeds = _list(data, "seeds", int, default=[1])
     frames = data.get("frames", Config().frames)
     if isinstance(frames, str):
@@ -166,19 +184,28 @@ def parse_sweep(data: dict[str, Any], where: str = "sweep") -> SweepSpec:
     evaluation = EvalSpec(
         episodes=int(raw_eval.get("episodes", EvalSpec.episodes)),
         seed=int(raw_eval.get("seed", EvalSpec.seed)),
-        splits=_list(raw_eval, "splits", str, default=list(EvalSpec.splits)),
+        splits=_list(raw_eval, "splits", str, default=list(
+            EvalSpec.splits if instance_splits is None else instance_splits)),
         num_envs=raw_eval.get("num_envs"),
     )
     if evaluation.episodes <= 0:
         raise ConfigError(f"{where}: sweep key 'eval.episodes': expected a positive integer")
     spec = SweepSpec(
-        name=str(data.get("name", "sweep")), env=str(data.get("env", Config().env.name)),
+        name=str(data.get("name", "sweep")), env=env,
         encoders=names, task_types=task_types, seeds=seeds, frames=frames,
         base=dict(data.get("base") or {}), variants=variants, eval=evaluation,
         cpus_per_run=int(data.get("cpus_per_run", 1)), source=dict(data),
     )
-    for task_type in spec.task_types:  # unknown environment or task type: fail now
-        try:
+    if instance_splits is not None:
+        if spec.task_types != (env,):
+            raise ConfigError(f"{where}: sweep key 'task_types': {env} has one task type, "
+                              f"{env!r} (its own task), got {list(spec.task_types)}")
+        bad = [s for s in evaluation.splits if s not in instance_splits]
+        if bad:
+            raise ConfigError(f"{where}: sweep key 'eval.splits': {env} is evaluated on object "
+                              f"instances, {' and '.join(instance_splits)}; got {bad[0]!r}")
+    for task_type in spec.task_types if instance_splits is None else ():
+        try:  # unknown environment or task type: fail now
             splits(spec.env, task_type, "iid")
         except ValueError as error:
             raise ConfigError(f"{where}: {error}") from None

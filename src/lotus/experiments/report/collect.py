@@ -20,12 +20,16 @@ LABELS: dict[str, str] = {"none": "No LTL", "dfa": "DFA", "lstm": "LSTM", "gru":
                           "transformer": "Transformer", "rgcn": "R-GCN", "gat": "GAT",
                           "hgt": "HGT", "cdfa": "cDFA", "deepltl": "DeepLTL", "rgtn": "RGTN",
                           "tlpg": "TLPG", "lotus": "LOTUS"}
+# The DexArt-like categories: each is its env and its one task type (lotus.experiments.sweep_spec).
+CATEGORY_LABELS: dict[str, str] = {"toilet": "Toilet", "trashcan": "Trashcan", "faucet": "Faucet",
+                                   "dispenser": "Dispenser"}
 ENV_LABELS: dict[str, str] = {"letterworld": "LetterWorld", "zones": "ZoneEnv",
-                              "bootcamp": "Bootcamp"}
-TYPE_LABELS: dict[str, str] = {"avoidance": "Avoidance", "partially_ordered": "Partially-Ordered"}
-SPLIT_ORDER: tuple[str, ...] = ("iid", "depth", "conjuncts", "long")
+                              "bootcamp": "Bootcamp", **CATEGORY_LABELS}
+TYPE_LABELS: dict[str, str] = {"avoidance": "Avoidance", "partially_ordered": "Partially-Ordered",
+                               **CATEGORY_LABELS}
+SPLIT_ORDER: tuple[str, ...] = ("iid", "depth", "conjuncts", "long", "seen", "unseen")
 SPLIT_LABELS: dict[str, str] = {"iid": "i.i.d.", "depth": "Depth↑", "conjuncts": "Conjuncts↑",
-                                "long": "Long"}
+                                "long": "Long", "seen": "Seen", "unseen": "Unseen"}
 
 
 class ReportError(ValueError):

@@ -1,5 +1,6 @@
-"""The paper's Table III (generalisation: total return), shipped with the package so that
-``lotus report --paper`` and ``results/sweep-letterworld/compare.py`` read one copy.
+"""The paper's Table III (generalisation: total return) and its manipulation table (success
+rate on seen and unseen objects), shipped with the package so that ``lotus report --paper`` and
+``results/sweep-letterworld/compare.py`` read one copy.
 
 Each value is the paper's mean ± std of the total return over its evaluation episodes, copied by
 hand from Table III (LetterWorld and ZoneEnv halves). The paper's row names map to our method
@@ -73,3 +74,52 @@ def paper_cell(env: str, task_type: str, method: str, split: str) -> Cell | None
     encoder = method.partition("-")[0]
     row = TABLE_III.get(env, {}).get((task_type, encoder))
     return None if row is None else row[SPLITS.index(split)]
+
+
+# The paper's "Comparison of success rate on four manipulation scenarios" (DexArt): category ->
+# method -> (seen, unseen), each (mean, std) of the success rate, copied by hand. It has no No-LTL
+# row; "T2TL" is ``transformer``, "LTL2Action" is ``rgcn``.
+INSTANCE_SPLITS: Final[tuple[str, ...]] = ("seen", "unseen")
+DEXART_SUCCESS: Final[dict[str, dict[str, tuple[Cell, Cell]]]] = {
+    "toilet": {"dfa": ((0.815, 0.062), (0.584, 0.069)), "lstm": ((0.811, 0.033), (0.566, 0.056)),
+               "transformer": ((0.844, 0.028), (0.695, 0.116)),
+               "rgcn": ((0.786, 0.074), (0.603, 0.067)), "hgt": ((0.831, 0.030), (0.651, 0.038)),
+               "cdfa": ((0.840, 0.060), (0.644, 0.051)),
+               "deepltl": ((0.789, 0.064), (0.609, 0.012)),
+               "rgtn": ((0.880, 0.020), (0.590, 0.007)),
+               "lotus": ((0.888, 0.004), (0.728, 0.093))},
+    "trashcan": {"dfa": ((0.643, 0.065), (0.494, 0.008)),
+                 "lstm": ((0.733, 0.061), (0.566, 0.147)),
+                 "transformer": ((0.570, 0.135), (0.444, 0.034)),
+                 "rgcn": ((0.513, 0.120), (0.477, 0.156)),
+                 "hgt": ((0.646, 0.057), (0.555, 0.150)),
+                 "cdfa": ((0.509, 0.064), (0.405, 0.122)),
+                 "deepltl": ((0.736, 0.020), (0.627, 0.047)),
+                 "rgtn": ((0.477, 0.181), (0.505, 0.020)),
+                 "lotus": ((0.756, 0.023), (0.644, 0.008))},
+    "faucet": {"dfa": ((0.687, 0.101), (0.509, 0.112)), "lstm": ((0.799, 0.066), (0.609, 0.097)),
+               "transformer": ((0.842, 0.062), (0.657, 0.104)),
+               "rgcn": ((0.763, 0.064), (0.595, 0.007)), "hgt": ((0.775, 0.075), (0.585, 0.102)),
+               "cdfa": ((0.866, 0.018), (0.709, 0.076)),
+               "deepltl": ((0.590, 0.114), (0.547, 0.007)),
+               "rgtn": ((0.880, 0.012), (0.747, 0.029)),
+               "lotus": ((0.920, 0.022), (0.794, 0.013))},
+    "dispenser": {"dfa": ((0.746, 0.057), (0.220, 0.031)),
+                  "lstm": ((0.656, 0.052), (0.258, 0.025)),
+                  "transformer": ((0.733, 0.037), (0.249, 0.071)),
+                  "rgcn": ((0.647, 0.105), (0.171, 0.052)),
+                  "hgt": ((0.746, 0.024), (0.271, 0.033)),
+                  "cdfa": ((0.696, 0.055), (0.233, 0.031)),
+                  "deepltl": ((0.710, 0.100), (0.254, 0.071)),
+                  "rgtn": ((0.736, 0.032), (0.241, 0.032)),
+                  "lotus": ((0.806, 0.041), (0.337, 0.035))},
+}
+
+
+def paper_success(category: str, method: str, split: str) -> Cell | None:
+    """The paper's (mean, std) success rate of ``method`` on ``category``'s ``split`` (``seen``
+    or ``unseen``), or None where it has none (No LTL, a variant's own setting)."""
+    if split not in INSTANCE_SPLITS:
+        return None
+    row = DEXART_SUCCESS.get(category, {}).get(method.partition("-")[0])
+    return None if row is None else row[INSTANCE_SPLITS.index(split)]

@@ -1,10 +1,12 @@
-"""The generalisation table (paper Table III) and the long-task table (Table XIII).
+"""The generalisation table (paper Table III), the manipulation table (success rate on seen and
+unseen objects) and the long-task table (Table XIII).
 
 Aggregation: the episodes of every seed are pooled, and a cell is the mean ± std of the total
 return over all of them, as the paper's ± is the spread over evaluation episodes. ``std`` is the
 population std (ddof 0) over episodes, the convention of the ``eval/*.json`` summaries, so a
 one-seed cell can be checked against its file. ``seed_mean_std`` (CSV only) is the sample std
-(ddof 1) of the per-seed means: the seed-to-seed spread, empty with one seed.
+(ddof 1) of the per-seed means: the seed-to-seed spread, empty with one seed. The manipulation
+table's ± is ``success_seed_std``, the population std of the per-seed success rates (DexArt's).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from lotus.experiments.report.collect import (
+    CATEGORY_LABELS,
     ENV_LABELS,
     SPLIT_LABELS,
     TYPE_LABELS,
@@ -27,11 +30,12 @@ from lotus.experiments.report.collect import (
     order_methods,
     split_key,
 )
+from lotus.experiments.report.paper import INSTANCE_SPLITS, paper_cell, paper_success
 from lotus.experiments.report.paper import SPLITS as PAPER_SPLITS
-from lotus.experiments.report.paper import paper_cell
 
 GENERALISATION_COLUMNS = ("env", "task_type", "method", "split", "mean", "std", "n_episodes",
-                          "n_seeds", "seed_mean_std", "success_rate", "seeds", "frames", "error")
+                          "n_seeds", "seed_mean_std", "success_rate", "success_seed_std", "seeds",
+                          "frames", "error")
 # Added by ``lotus report --paper``: the paper's Table III cell of the row, empty where it has none.
 PAPER_COLUMNS = ("paper_mean", "paper_std")
 
@@ -71,17 +75,22 @@ def generalisation_rows(sweep: Sweep) -> list[dict[str, Any]]:
                             key=split_key)
             for split in splits:
                 returns: dict[int, list[float]] = defaultdict(list)
-                successes: list[float] = []
+                successes: dict[int, list[float]] = defaultdict(list)
                 for run in mine:
                     got = _returns(run, split)
                     if got is not None:
                         returns[run.seed].extend(got[0])
-                        successes.extend(got[1])
+                        successes[run.seed].extend(got[1])
                 errors = sorted({r.eval_errors()[split] for r in mine if split in r.eval_errors()})
                 row = {"env": env, "task_type": task_type, "method": method, "split": split,
                        "error": "; ".join(errors), "frames": frames}
                 if returns:
-                    row.update(**_stats(returns), success_rate=float(np.mean(successes)),
+                    per_seed = [float(np.mean(v)) for v in successes.values()]
+                    # The manipulation table's ± is over seeds (population std, as DexArt's).
+                    row.update(**_stats(returns),
+                               success_rate=float(np.mean([x for v in successes.values()
+                                                           for x in v])),
+                               success_seed_std=float(np.std(per_seed)),
                                seeds=" ".join(str(s) for s in sorted(returns)))
                 elif errors:  # not evaluated: shown as such, not left out
                     row.update(mean=None, std=None, n_episodes=0, n_seeds=0)
@@ -179,6 +188,42 @@ def generalisation_markdown(rows: list[dict[str, Any]], splits: tuple[str, ...] 
             text += "\n\n† Not evaluated (all or some seeds):\n\n" + "\n".join(notes)
         out.append(text)
     return "\n\n".join(out)
+
+
+def success_markdown(rows: list[dict[str, Any]], paper: bool = False) -> str:
+    """The manipulation table (the paper's DexArt layout): methods × (category, seen / unseen),
+    each cell the success rate, mean ± std over seeds; our best of a column in bold. ``paper``:
+    after each column, the paper's number (``–`` where it has none). Empty without such rows."""
+    mine = [r for r in rows if r["split"] in INSTANCE_SPLITS and r.get("success_rate") is not None]
+    if not mine:
+        return ""
+    columns = sorted({(r["task_type"], r["split"]) for r in mine},
+                     key=lambda c: (list(CATEGORY_LABELS).index(c[0])
+                                    if c[0] in CATEGORY_LABELS else len(CATEGORY_LABELS), c[0],
+                                    INSTANCE_SPLITS.index(c[1])))
+    by = {(r["method"], r["task_type"], r["split"]): r for r in mine}
+    best = {c: max(r["success_rate"] for r in mine if (r["task_type"], r["split"]) == c)
+            for c in columns}
+    body = []
+    for method in order_methods(r["method"] for r in mine):
+        cells = []
+        for category, split in columns:
+            r = by.get((method, category, split))
+            text = cell(r["success_rate"], r["success_seed_std"]) if r else "–"
+            if r and len({x["method"] for x in mine}) > 1 and \
+                    r["success_rate"] == best[category, split]:
+                text = f"**{text}**"
+            cells.append(text)
+            if paper:
+                theirs = paper_success(category, method, split)
+                cells.append(cell(*theirs) if theirs else "–")
+        seeds = {by[k]["n_seeds"] for k in by if k[0] == method}
+        body.append([label(method), *cells, "/".join(str(n) for n in sorted(seeds))])
+    header = ["Method"]
+    for category, split in columns:
+        name = f"{CATEGORY_LABELS.get(category, category)} {SPLIT_LABELS[split]}"
+        header += [name, *([f"{name} (paper)"] if paper else [])]
+    return markdown_table([*header, "seeds"], body)
 
 
 # --------------------------------------------------------------------------- long tasks
