@@ -269,3 +269,42 @@ def test_lotus_train_env_category_trains_on_the_category_task_by_default(categor
     from lotus.experiments.config import resolve
 
     assert resolve(overrides=[f"env.name={category}"]).env.tasks == default_task(category)
+
+
+# --------------------------------------------------------------------------- early success
+
+
+def test_the_early_end_bonus_is_the_best_dense_step_for_every_step_left() -> None:
+    world = DexArtVec(2, category="faucet", instance=0, episode_length=10, dense_reward=0.5)
+    world.reset_envs(np.arange(2), [0, 1])
+    for _ in range(3):
+        world.step_world(np.zeros((2, world.single_action_space.shape[0])))
+    # (0.2 grasp bonus + 1.0 progress) × weight 0.5 × (10 − 3) steps left, by hand
+    np.testing.assert_allclose(world.early_end_bonus(np.arange(2)), [4.2, 4.2], rtol=1e-6)
+    off = DexArtVec(1, category="faucet", instance=0, episode_length=10, success_bonus=False)
+    off.reset_envs(np.arange(1), [0])
+    assert off.early_end_bonus(np.arange(1)).tolist() == [0.0]
+
+
+@pytest.mark.parametrize("batched", [True, False])
+def test_the_task_wrapper_pays_the_bonus_when_the_task_is_satisfied(batched) -> None:
+    # `F !handle_grasped` holds after the first step (nothing grasps at rest); `F handle_turned`
+    # does not. Same instance, seed and action: the rewards differ by r_φ + 1.2 × (20 − 1).
+    def first_reward(task: str, **options) -> tuple[float, bool]:
+        kw = {"instance": 0, "episode_length": 20, **options}
+        if batched:
+            env = make_dexart_task_vec("faucet", 1, task, **kw)
+            env.reset(seed=0)
+            _, reward, terminated, _, _ = env.step(np.zeros((1, 30), dtype=np.float32))
+            return float(reward[0]), bool(terminated[0])
+        env = make_dexart_task("faucet", task, **kw)
+        env.reset(seed=0)
+        _, reward, terminated, _, _ = env.step(np.zeros(30, dtype=np.float32))
+        return float(reward), bool(terminated)
+
+    done, finished = first_reward("F !handle_grasped")
+    going, unfinished = first_reward("F handle_turned")
+    assert finished and not unfinished
+    assert done - going == pytest.approx(1.0 + 1.2 * 19, rel=1e-5)
+    literal, _ = first_reward("F !handle_grasped", success_bonus=False)
+    assert literal - going == pytest.approx(1.0, rel=1e-5)

@@ -287,3 +287,12 @@ def test_a_pickled_batch_goes_on_exactly_as_the_original() -> None:
         np.testing.assert_array_equal(reward, reward_copy)
         np.testing.assert_array_equal(truncated, truncated_copy)
         np.testing.assert_array_equal(envs.world.labels, copy.world.labels)
+
+
+def test_an_early_success_on_the_door_is_paid_the_steps_it_had_left() -> None:
+    world = AdroitDoorVec(1, episode_length=200, dense_reward=2.0)
+    world.reset_envs(np.arange(1), [0])
+    for _ in range(5):
+        world.step_world(np.zeros((1, world.single_action_space.shape[0])))
+    # R̃'s best step is 1 (D4RL's door reward / 20), × weight 2, × 195 steps left
+    assert world.early_end_bonus(np.arange(1)).tolist() == [390.0]

@@ -7,6 +7,9 @@ state, and the reward is the paper's eq. 1:
     r = r_env − r_φ   if it is FALSE              (terminated, info["violation"])
     r = r_env         otherwise.
 
+An env whose dense reward pays every step may say what finishing early forfeits
+(``early_end_bonus()``, DexArt's early-success bonus); it is added on success.
+
 The label of the start state is not used (LTL2Action's convention; LetterWorld starts on an
 empty cell). A truncation of the inner env (its timeout) stays a truncation and sets
 ``info["timeout"]``; ``timeout_terminal=True`` reports it as a termination instead, as the
@@ -109,6 +112,9 @@ class TaskWrapper(gym.Wrapper):
         success = self.formula is TRUE
         violation = self.formula is FALSE
         reward = float(reward) + self.task_reward * (success - violation)
+        if success:  # what finishing early forfeits, where the env pays a dense reward
+            bonus = getattr(self.env.unwrapped, "early_end_bonus", None)
+            reward += 0.0 if bonus is None else bonus()
         terminated = bool(terminated) or success or violation
         timeout = bool(truncated) and not terminated
         if self.timeout_terminal:

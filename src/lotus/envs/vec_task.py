@@ -85,6 +85,9 @@ class VecTaskEnv(VectorEnv):
         self.sampler = as_sampler(task, self.propositions)
         self.task_reward = np.float32(task_reward)
         self.timeout_terminal = timeout_terminal
+        # A world with a per-step dense reward says what an early success forfeits (DexArt's
+        # early-success bonus, lotus.envs.worlds.forfeited_reward); paid with r_φ.
+        self._early_end_bonus = getattr(world, "early_end_bonus", None)
         self.metadata = {**getattr(world, "metadata", {}),
                          "autoreset_mode": AutoresetMode.SAME_STEP}
         self.render_mode = world.render_mode
@@ -137,6 +140,9 @@ class VecTaskEnv(VectorEnv):
         outcome = self._table.outcome[state]  # +1 TRUE, -1 FALSE, 0 undecided
         reward = (env_reward + self.task_reward * outcome).astype(np.float32, copy=False)
         success = outcome > 0
+        if self._early_end_bonus is not None and success.any():
+            won = np.flatnonzero(success)
+            reward[won] += self._early_end_bonus(won)
         violation = outcome < 0
         terminated = env_terminated | success | violation
         timeout = env_truncated & ~terminated

@@ -56,6 +56,16 @@ def observe_rows(obs: np.ndarray, index: np.ndarray | None) -> np.ndarray:
     return obs[np.asarray(index, dtype=np.int64)]
 
 
+def forfeited_reward(steps: np.ndarray, episode_length: int, best_step: float) -> np.ndarray:
+    """DexArt's early-success bonus: ``best_step`` (the dense reward's largest per-step value,
+    times its weight) for every step the episode had left. A world whose dense reward pays every
+    step returns this from ``early_end_bonus(index)``, and the task wrapper adds it when the task
+    is satisfied: otherwise ending the episode by finishing forfeits the rest of the stream, and
+    the best policy lingers just short of the goal."""
+    left = np.maximum(episode_length - np.asarray(steps, dtype=np.int64), 0)
+    return (best_step * left).astype(np.float32)
+
+
 class BatchOfOneEnv(gym.Env):
     """One env: a batch of one of ``world_type`` (constructed ``world_type(1, render_mode,
     **options)``). Reward and ``truncated`` are the world's, ``terminated`` is always False,
@@ -102,6 +112,11 @@ class BatchOfOneEnv(gym.Env):
     def label(self) -> frozenset[str]:
         """The propositions true now."""
         return self.world.label_sets[int(self.world.labels[0])]
+
+    def early_end_bonus(self) -> float:
+        """What ending the episode now forfeits (the world's ``early_end_bonus``; 0 without)."""
+        bonus = getattr(self.world, "early_end_bonus", None)
+        return 0.0 if bonus is None else float(bonus(_FIRST)[0])
 
     def render(self) -> np.ndarray | None:
         return self._render("")

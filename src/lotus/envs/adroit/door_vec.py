@@ -34,6 +34,7 @@ from lotus.envs.offscreen import unavailable
 from lotus.envs.worlds import (
     check_num_envs,
     check_render_mode,
+    forfeited_reward,
     observe_rows,
     read_only_zeros,
     reseed,
@@ -68,12 +69,15 @@ class AdroitDoorVec:
             GL, e.g. ``MUJOCO_GL=egl``).
         episode_length: steps before truncation.
         dense_reward: weight of R̃ (0 leaves only the task reward of the TL-MDP).
+        success_bonus: on an early success, pay R̃'s best step (1 × the weight) for every step
+            left (DexArt's early-success bonus; :meth:`early_end_bonus`). False: r_φ alone.
     """
 
     metadata = METADATA
 
     def __init__(self, num_envs: int, render_mode: str | None = None, *,
-                 episode_length: int = EPISODE_LENGTH, dense_reward: float = 1.0) -> None:
+                 episode_length: int = EPISODE_LENGTH, dense_reward: float = 1.0,
+                 success_bonus: bool = True) -> None:
         check_num_envs(num_envs)
         check_render_mode(render_mode, METADATA["render_modes"])
         door_env = door_env_class()
@@ -81,6 +85,7 @@ class AdroitDoorVec:
         self.render_mode = render_mode
         self.episode_length = int(episode_length)
         self.dense_weight = float(dense_reward)
+        self.success_bonus = bool(success_bonus)
         self.propositions: tuple[str, ...] = lab.PROPOSITIONS
         self.label_sets: tuple[frozenset[str], ...] = lab.LABEL_SETS
         self.envs: list[Any] = [door_env(render_mode=render_mode) for _ in range(num_envs)]
@@ -120,6 +125,15 @@ class AdroitDoorVec:
             self.steps[i] = 0
             self.env_reward[i] = 0.0
         self._measure(index)
+
+    def early_end_bonus(self, index: np.ndarray) -> np.ndarray:
+        """What ending envs ``index`` now forfeits: R̃'s best step (1, the door open) times its
+        weight for every step left; the task wrapper pays it on success. Zeros with
+        ``success_bonus=False``."""
+        if not self.success_bonus:
+            return np.zeros(len(index), dtype=np.float32)
+        return forfeited_reward(self.steps[index], self.episode_length,
+                                (1.0) * self.dense_weight)
 
     def step_world(self, actions: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -35,6 +35,7 @@ from lotus.envs.offscreen import make_renderer
 from lotus.envs.worlds import (
     check_num_envs,
     check_render_mode,
+    forfeited_reward,
     observe_rows,
     read_only_zeros,
     reseed,
@@ -77,13 +78,17 @@ class DexArtVec:
         instance: run only this index of the split (per-instance evaluation); default all.
         episode_length: steps before truncation.
         dense_reward: weight of R̃ (0 leaves only the task reward of the TL-MDP).
+        success_bonus: on an early success, pay R̃'s best step (1.2 × the weight) for every step
+            left (DexArt's early-success bonus; :meth:`early_end_bonus`). False: r_φ alone, and
+            lingering in the last stage is worth more than finishing.
     """
 
     metadata = METADATA
 
     def __init__(self, num_envs: int, render_mode: str | None = None, *,
                  category: str = "toilet", objects: str = "seen", instance: int | None = None,
-                 episode_length: int = EPISODE_LENGTH, dense_reward: float = 1.0) -> None:
+                 episode_length: int = EPISODE_LENGTH, dense_reward: float = 1.0,
+                 success_bonus: bool = True) -> None:
         check_num_envs(num_envs)
         check_render_mode(render_mode, METADATA["render_modes"])
         if category not in CATEGORIES:
@@ -98,6 +103,7 @@ class DexArtVec:
         self.instance = instance
         self.episode_length = int(episode_length)
         self.dense_weight = float(dense_reward)
+        self.success_bonus = bool(success_bonus)
         self.propositions: tuple[str, ...] = lab.propositions(category)
         self.label_sets: tuple[frozenset[str], ...] = lab.label_sets(category)
 
@@ -153,6 +159,15 @@ class DexArtVec:
             mujoco.mj_forward(m, d)
             self.steps[i] = 0
         self._measure(index)
+
+    def early_end_bonus(self, index: np.ndarray) -> np.ndarray:
+        """What ending envs ``index`` now forfeits: R̃'s best step (the grasp stage at full
+        progress, 1.2) times its weight for every step left; the task wrapper pays it on
+        success. Zeros with ``success_bonus=False``."""
+        if not self.success_bonus:
+            return np.zeros(len(index), dtype=np.float32)
+        return forfeited_reward(self.steps[index], self.episode_length,
+                                (lab.GRASP_BONUS + lab.PROGRESS_WEIGHT) * self.dense_weight)
 
     def step_world(self, actions: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
