@@ -13,7 +13,7 @@ lane() {  # seed, categories...
     shift
     for category in "$@"; do
         WORKERS=1 bash scripts/frozen_sweep.sh "configs/sweeps/dexart-$category.yaml" \
-            "results/dexart/$category" "$commit" -- --only "-s$seed"
+            "results/dexart/$category" "$commit" -- "--only=-s$seed"
     done
 }
 for seed in 1 2 3; do
