@@ -204,7 +204,9 @@ def test_scripted_sequence_progresses_the_task_and_pays_the_task_reward() -> Non
         if step < 3:
             assert not terminated and reward == pytest.approx(dense)
     assert expected is TRUE and terminated and info["success"]
-    assert reward == pytest.approx(dense + 1.0)  # R̃ plus the task reward r_φ
+    # R̃ plus the task reward r_φ plus the early-success bonus: R̃'s best step (1.2) for each of
+    # the 250 − 4 steps the episode had left
+    assert reward == pytest.approx(dense + 1.0 + 1.2 * (250 - 4))
 
 
 @pytest.mark.parametrize("category", CATEGORIES)

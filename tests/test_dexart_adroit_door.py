@@ -170,7 +170,11 @@ def test_reach_then_latch_then_door_satisfies_the_task_with_the_task_reward() ->
     assert terminated and info["success"] and info["formula"] is TRUE
     assert world.hinge[0] >= lab.DOOR_OPEN
     dense = float(lab.door_reward(world.distance, world.hinge, world.speed_sq)[0])
-    assert reward == pytest.approx(dense + 1.0)  # R̃ plus the task reward r_φ
+    # R̃ plus the task reward r_φ plus the early-success bonus, R̃'s best step (1) for every
+    # step the episode had left
+    left = world.episode_length - int(world.steps[0])
+    assert left > 0
+    assert reward == pytest.approx(dense + 1.0 + 1.0 * left)
     assert dense > (2 + 8 + 10 - 0.5) / lab.REWARD_SCALE  # all three of D4RL's bonuses
 
 
