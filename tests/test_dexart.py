@@ -3,6 +3,7 @@ batching and seeding."""
 
 from __future__ import annotations
 
+import pickle
 import warnings
 
 import gymnasium as gym
@@ -310,3 +311,26 @@ def test_the_task_wrapper_pays_the_bonus_when_the_task_is_satisfied(batched) -> 
     assert done - going == pytest.approx(1.0 + 1.2 * 19, rel=1e-5)
     literal, _ = first_reward("F !handle_grasped", success_bonus=False)
     assert literal - going == pytest.approx(1.0, rel=1e-5)
+
+
+def test_a_pickled_batch_goes_on_exactly_as_the_original_and_is_small() -> None:
+    """What a checkpoint stores (the batched TL-MDP, pickled) resumes bit for bit across
+    instances and auto-resets, without the MjData arenas (which made a checkpoint 260 MB)."""
+    envs = make_dexart_task_vec("toilet", 3, episode_length=5)
+    envs.reset(seed=4)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        envs.step(rng.uniform(-1, 1, (3, 30)).astype(np.float32))
+    blob = pickle.dumps(envs)
+    assert len(blob) < 2_000_000, len(blob)
+    copy = pickle.loads(blob)
+    assert copy.world.current.tolist() == envs.world.current.tolist()
+    for _ in range(8):  # across the auto-reset at step 5: new instances drawn, generators moved
+        actions = rng.uniform(-1, 1, (3, 30)).astype(np.float32)
+        obs, reward, _, truncated, _ = envs.step(actions)
+        obs_copy, reward_copy, _, truncated_copy, _ = copy.step(actions)
+        np.testing.assert_array_equal(obs["obs"], obs_copy["obs"])
+        np.testing.assert_array_equal(reward, reward_copy)
+        np.testing.assert_array_equal(truncated, truncated_copy)
+        np.testing.assert_array_equal(envs.world.labels, copy.world.labels)
+    assert copy.world.current.tolist() == envs.world.current.tolist()

@@ -227,6 +227,35 @@ class DexArtVec:
             self._renderer.close()
             self._renderer = None
 
+    # ------------------------------------------------------------------ pickling (checkpoints)
+
+    def __getstate__(self) -> dict[str, Any]:
+        # An MjData pickles with its whole arena (~11 MB each here: a 16-env checkpoint was
+        # 260 MB), and the MjModels come back from the instances (scene_model is cached and
+        # never modified): keep each env's MuJoCo integration state (time, qpos, qvel, act,
+        # warm start, controls, applied forces) instead.
+        state = self.__dict__.copy()
+        del state["models"], state["index"]
+        state["_renderer"] = None  # a GL context does not pickle; the next render makes one
+        state["datas"] = [_integration_state(m, d) for m, d in zip(self.models, self.datas,
+                                                                    strict=True)]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        saved = state.pop("datas")
+        self.__dict__.update(state)
+        self.models, self.index, self.datas = [], [], []
+        for i, physics in enumerate(saved):
+            k = int(self.current[i]) if self.current[i] >= 0 else (self.instance or 0)
+            model, idx = scene_model(self.instances[k])
+            data = mujoco.MjData(model)
+            mujoco.mj_setState(model, data, physics, _INTEGRATION)
+            # The next mj_step recomputes the kinematics from this state, as it would have in
+            # the pickled env; what the labels and R̃ read is kept in this object's arrays.
+            self.models.append(model)
+            self.index.append(idx)
+            self.datas.append(data)
+
     # ------------------------------------------------------------------ helpers
 
     @property
@@ -300,3 +329,12 @@ class DexArtVec:
         sel = slice(None) if index is None else index
         labels[sel] = lab.label_ids(self.distance[sel], self.touching[sel], self.progress[sel])
         self.labels = labels
+
+
+_INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def _integration_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    state = np.empty(mujoco.mj_stateSize(model, _INTEGRATION))
+    mujoco.mj_getState(model, data, state, _INTEGRATION)
+    return state
