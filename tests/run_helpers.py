@@ -94,3 +94,18 @@ def assert_trained_under_sac(run, encoder: str) -> None:
     if run.agent.task_dim:
         assert last["encoder_grad_norm"] > 0
     _check_addon(encoder, last)
+
+
+def assert_batches_step_alike(envs, copy, rng, steps: int, action_size: int) -> None:
+    """Step a batched TL-MDP and its unpickled copy with the same random actions: observations,
+    rewards, truncations and labels agree bit for bit at every step."""
+    import numpy as np
+
+    for _ in range(steps):
+        actions = rng.uniform(-1, 1, (envs.num_envs, action_size)).astype(np.float32)
+        obs, reward, _, truncated, _ = envs.step(actions)
+        obs_copy, reward_copy, _, truncated_copy, _ = copy.step(actions)
+        np.testing.assert_array_equal(obs["obs"], obs_copy["obs"])
+        np.testing.assert_array_equal(reward, reward_copy)
+        np.testing.assert_array_equal(truncated, truncated_copy)
+        np.testing.assert_array_equal(envs.world.labels, copy.world.labels)

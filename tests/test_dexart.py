@@ -30,6 +30,7 @@ from lotus.envs.dexart.scene import scene_model
 from lotus.ltl.formula import TRUE
 from lotus.ltl.parser import parse
 from lotus.ltl.progression import progress
+from run_helpers import assert_batches_step_alike
 
 IDS = {"toilet": "lotus/Toilet-v0", "trashcan": "lotus/Trashcan-v0",
        "faucet": "lotus/Faucet-v0", "dispenser": "lotus/Dispenser-v0"}
@@ -325,12 +326,6 @@ def test_a_pickled_batch_goes_on_exactly_as_the_original_and_is_small() -> None:
     assert len(blob) < 2_000_000, len(blob)
     copy = pickle.loads(blob)
     assert copy.world.current.tolist() == envs.world.current.tolist()
-    for _ in range(8):  # across the auto-reset at step 5: new instances drawn, generators moved
-        actions = rng.uniform(-1, 1, (3, 30)).astype(np.float32)
-        obs, reward, _, truncated, _ = envs.step(actions)
-        obs_copy, reward_copy, _, truncated_copy, _ = copy.step(actions)
-        np.testing.assert_array_equal(obs["obs"], obs_copy["obs"])
-        np.testing.assert_array_equal(reward, reward_copy)
-        np.testing.assert_array_equal(truncated, truncated_copy)
-        np.testing.assert_array_equal(envs.world.labels, copy.world.labels)
+    # across the auto-reset at step 5: new instances drawn, the generators moved on
+    assert_batches_step_alike(envs, copy, rng, steps=8, action_size=30)
     assert copy.world.current.tolist() == envs.world.current.tolist()

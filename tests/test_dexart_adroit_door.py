@@ -23,6 +23,7 @@ from lotus.envs.adroit.door_vec import ACTION_SIZE, OBS_SIZE, AdroitDoorVec
 from lotus.envs.adroit.registration import make_adroit_door_task, make_adroit_door_task_vec
 from lotus.ltl.formula import TRUE
 from lotus.ltl.parser import parse
+from run_helpers import assert_batches_step_alike
 
 ARM = list(range(6))  # ARTz, ARRx, ARRy, ARRz and the two wrist joints
 
@@ -283,14 +284,8 @@ def test_a_pickled_batch_goes_on_exactly_as_the_original() -> None:
     door = envs.world.envs[1]
     np.testing.assert_array_equal(copy.world.envs[1].model.body_pos[door.door_body_id],
                                   door.model.body_pos[door.door_body_id])
-    for _ in range(8):  # across the auto-reset at step 6: the generators travelled too
-        actions = rng.uniform(-1, 1, (2, ACTION_SIZE)).astype(np.float32)
-        obs, reward, _, truncated, _ = envs.step(actions)
-        obs_copy, reward_copy, _, truncated_copy, _ = copy.step(actions)
-        np.testing.assert_array_equal(obs["obs"], obs_copy["obs"])
-        np.testing.assert_array_equal(reward, reward_copy)
-        np.testing.assert_array_equal(truncated, truncated_copy)
-        np.testing.assert_array_equal(envs.world.labels, copy.world.labels)
+    # across the auto-reset at step 6: the generators travelled too
+    assert_batches_step_alike(envs, copy, rng, steps=8, action_size=ACTION_SIZE)
 
 
 def test_an_early_success_on_the_door_is_paid_the_steps_it_had_left() -> None:
