@@ -10,7 +10,9 @@ Rows: ``low-level task env`` = the OSC TL-MDP (``make_robosuite_task_vec``, one 
 or open about equally often, the parameters are uniform in the workspace), whose task env
 progresses the formula at every control step through the sub-step hook;
 ``primitive world`` = the bare :class:`PrimitiveWorld` on the same actions, no task (the
-hook's and the task env's cost is the difference). Per row: calls (env steps) per wall and per
+hook's and the task env's cost is the difference). Every env steps through ``FastControl``
+(the default); the rows marked ``robosuite env.step`` are the same with ``fast_control=False``,
+robosuite's own control step, for comparison. Per row: calls (env steps) per wall and per
 CPU second, control steps per call, and control steps per CPU second (what the primitives' own
 Python adds to robosuite's step). Last, the labelling function's CPU time per call against a
 control step's, on a state reached by random actions (the labels run at every control step).
@@ -62,6 +64,12 @@ def bench(task: str, low_steps: int, calls: int) -> list[tuple[str, float, float
 
     rows.append(("low-level task env", *timed(low_step, osc, lambda: counter["n"])))
     low.close()
+    low = make_robosuite_task_vec(task, num_envs=1, fast_control=False)
+    low.reset(seed=0)
+    counter["n"] = 0
+    rows.append(("low-level task env, robosuite env.step",
+                 *timed(low_step, osc, lambda: counter["n"])))
+    low.close()
     plan = rng.uniform(-1, 1, (calls, prim.action_size())).astype(np.float32)
     # Episodes of 15 calls, so that resets (with their object placement) are in the mix.
     envs = make_robosuite_task_vec(task, num_envs=1, action_space="primitives",
@@ -80,6 +88,12 @@ def bench(task: str, low_steps: int, calls: int) -> list[tuple[str, float, float
     bare = PrimitiveWorld(1, manipulation=task, primitive_episode_length=10**9)
     bare.reset_envs(np.array([0]), [0])
     rows.append(("primitive world (no task)",
+                 *timed(lambda a: bare.step_world(a[None]), plan, lambda: int(bare.substeps[0]))))
+    bare.close()
+    bare = PrimitiveWorld(1, manipulation=task, primitive_episode_length=10**9,
+                          fast_control=False)
+    bare.reset_envs(np.array([0]), [0])
+    rows.append(("primitive world (no task), robosuite env.step",
                  *timed(lambda a: bare.step_world(a[None]), plan, lambda: int(bare.substeps[0]))))
     bare.close()
     return rows

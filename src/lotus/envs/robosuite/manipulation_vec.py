@@ -38,6 +38,7 @@ from gymnasium import spaces
 
 from lotus.envs.offscreen import make_renderer
 from lotus.envs.robosuite import labels as lab
+from lotus.envs.robosuite.fast_control import FastControl
 from lotus.envs.robosuite.snapshot import restore, snapshot
 from lotus.envs.robosuite.suite import import_robosuite
 from lotus.envs.worlds import (
@@ -92,6 +93,9 @@ class RobosuiteVec:
         episode_length: steps before truncation.
         dense_reward: weight of R̃ (0 leaves only the task reward of the TL-MDP).
         control_freq: control steps per simulated second.
+        fast_control: step through :class:`~lotus.envs.robosuite.fast_control.FastControl`
+            (the same control step as robosuite's ``env.step``, ~2x cheaper); False steps
+            through ``env.step`` itself.
         suite_options: further keyword arguments of the robosuite env (e.g. ``lite_physics``).
     """
 
@@ -100,7 +104,8 @@ class RobosuiteVec:
     def __init__(self, num_envs: int, render_mode: str | None = None, *,
                  manipulation: str = "stack",
                  episode_length: int = EPISODE_LENGTH, dense_reward: float = 1.0,
-                 control_freq: float = 20, suite_options: dict[str, Any] | None = None) -> None:
+                 control_freq: float = 20, fast_control: bool = True,
+                 suite_options: dict[str, Any] | None = None) -> None:
         check_num_envs(num_envs)
         check_render_mode(render_mode, METADATA["render_modes"])
         info = lab.task_info(manipulation)
@@ -115,6 +120,9 @@ class RobosuiteVec:
         self._settle_steps = info.settle_steps
         self._suite_args = (manipulation, float(control_freq), dict(suite_options or {}))
         self.envs: list[Any] = [self._make_suite_env() for _ in range(num_envs)]
+        self.fast_control = bool(fast_control)
+        # Built at an env's first step (robosuite has its controllers by then).
+        self._steppers: list[FastControl | None] = [None] * num_envs
         first = self.envs[0]
         obs = first.reset()
         size = sum(int(np.size(obs[k])) for k in _OBS_KEYS)
@@ -183,9 +191,16 @@ class RobosuiteVec:
         return reward, label
 
     def _advance(self, i: int, action: np.ndarray) -> tuple[float, int]:
-        obs, reward, _, _ = self.envs[i].step(action)
+        env = self.envs[i]
+        if self.fast_control:
+            stepper = self._steppers[i]
+            if stepper is None:
+                stepper = self._steppers[i] = FastControl(env)
+            obs, reward = stepper.step(action)
+        else:
+            obs, reward, _, _ = env.step(action)
         self._store(i, obs)
-        return float(reward), lab.label_id(self._labelling(self.envs[i]))
+        return float(reward), lab.label_id(self._labelling(env))
 
     def eef_pose(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """Env ``i``'s end-effector (grip site) position and rotation matrix, world frame."""
@@ -277,6 +292,7 @@ class RobosuiteVec:
         state = self.__dict__.copy()
         state["envs"] = [snapshot(env) for env in self.envs]
         state["_renderer"] = None  # a GL context: made again on the next render
+        state["_steppers"] = [None] * self.num_envs  # bound to the envs: made again
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:

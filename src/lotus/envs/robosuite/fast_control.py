@@ -1,0 +1,169 @@
+"""One robosuite control step, the same as ``env.step`` computes it, at about a third of its cost.
+
+Why: robosuite's OSC controller runs at every one of a control step's 25 physics steps, and its
+Python (name lookups, property chains, per-call assertions, array copies) costs ~0.3 ms a
+physics step against MuJoCo's ~0.05 ms (``docs/benchmarks.md``). A behaviour primitive is
+~20-35 control steps, so that Python is most of a primitive call.
+
+What is kept and what is replaced. The first physics step of a control step is robosuite's own
+(``env._pre_action(action, policy_step=True)``): it sets the OSC goal from the action, the
+gripper command and the robot's proprioceptive histories exactly as ``env.step`` does. The other
+physics steps run the same operational-space law with the same numbers, read straight from
+MuJoCo's arrays: the goal the first step set (in the arm base's frame), the controller's gains,
+robosuite's own ``orientation_error``, ``opspace_matrices`` and ``nullspace_torques``, gravity
+compensation from ``qfrc_bias``, the result clipped to the actuators' control range. The gripper
+command does not change within a control step (robosuite's gripper controller has no
+interpolator here), so the first step's stays in ``ctrl``. Observables are updated at every
+physics step and the reward and observation computed at the end, as in ``env.step``.
+
+Scope: the setting these worlds use and check at construction (one fixed-base arm, robosuite's
+default ``OSC_POSE`` with ``input_type="delta"``, ``input_ref_frame="base"``, fixed impedance,
+no interpolator, decoupled position and orientation). Anything else raises
+:class:`UnsupportedController`; ``fast_control=False`` on the worlds steps through robosuite
+instead. ``tests/test_robosuite_fast_control.py`` checks that both paths give the same
+trajectory.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from lotus.envs.robosuite.suite import import_robosuite
+
+
+class UnsupportedController(ValueError):
+    """The robosuite env's controller is not the one :class:`FastControl` reproduces."""
+
+
+class FastControl:
+    """Steps one robosuite env one control step at a time (:meth:`step`, as ``env.step``).
+
+    Holds the ids, index arrays and buffers that robosuite looks up by name at every physics
+    step. robosuite builds new controllers at every reset (and a new simulation at a hard
+    reset), so :meth:`step` binds to the current ones whenever they have changed.
+    """
+
+    def __init__(self, env: Any) -> None:
+        self.env = env
+        self._bind()
+
+    def _bind(self) -> None:
+        import_robosuite()  # this module imports without robosuite; binding needs it
+        from robosuite.utils import control_utils
+
+        self._orientation_error = control_utils.orientation_error
+        self._opspace_matrices = control_utils.opspace_matrices
+        self._nullspace_torques = control_utils.nullspace_torques
+        env = self.env
+        if len(env.robots) != 1:
+            raise UnsupportedController(f"fast control drives one arm, got {len(env.robots)} "
+                                        "robots")
+        robot = env.robots[0]
+        composite = robot.composite_controller
+        arms = list(robot.arms)
+        if len(arms) != 1:
+            raise UnsupportedController(f"fast control drives one arm, got arms {arms}")
+        arm = arms[0]
+        osc = composite.part_controllers[arm]
+        problems = []
+        if type(osc).__name__ != "OperationalSpaceController":
+            problems.append(f"controller {type(osc).__name__} (needs OSC)")
+        else:
+            checks = {"input_type": "delta", "input_ref_frame": "base",
+                      "impedance_mode": "fixed", "interpolator_pos": None,
+                      "interpolator_ori": None, "uncoupling": True, "use_ori": True}
+            problems += [f"{key}={getattr(osc, key)!r} (needs {want!r})"
+                         for key, want in checks.items() if getattr(osc, key) != want]
+        for part, controller in composite.part_controllers.items():
+            if part != arm and getattr(controller, "interpolator", None) is not None:
+                problems.append(f"{part} has an interpolator")
+        if problems:
+            raise UnsupportedController("fast control reproduces robosuite's default OSC_POSE "
+                                        "only; this env has " + ", ".join(problems) +
+                                        " (pass fast_control=False)")
+        self.osc = osc
+        self._sim = env.sim
+        self._model = env.sim.model._model
+        self._data = env.sim.data._data
+        self._site = env.sim.model.site_name2id(osc.ref_name)
+        self._base_site = env.sim.model.site_name2id(f"{osc.naming_prefix}{osc.part_name}_center")
+        self._qpos = np.asarray(osc.qpos_index, dtype=np.int64)
+        self._qvel = np.asarray(osc.qvel_index, dtype=np.int64)
+        self._actuators = np.asarray(robot._ref_actuators_indexes_dict[arm], dtype=np.int64)
+        ctrlrange = env.sim.model.actuator_ctrlrange[self._actuators]
+        self._ctrl_low, self._ctrl_high = ctrlrange[:, 0].copy(), ctrlrange[:, 1].copy()
+        nv = self._model.nv
+        self._jacp = np.zeros((3, nv))
+        self._jacr = np.zeros((3, nv))
+        self._base_jacp = np.zeros((3, nv))
+        self._base_jacr = np.zeros((3, nv))
+        self._mass = np.zeros((nv, nv))
+        self._substeps = int(env.control_timestep / env.model_timestep)
+
+    def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float]:
+        """``env.step(action)``'s observation and reward (the episode is never done here)."""
+        env = self.env
+        if env.sim is not self._sim or self._current_osc() is not self.osc:
+            self._bind()
+        if env.done:
+            raise ValueError("executing action in terminated episode")
+        env.timestep += 1
+        model, data = self._model, self._data
+        lite = env.lite_physics
+        for k in range(self._substeps):
+            if lite:
+                mujoco.mj_step1(model, data)
+            else:
+                mujoco.mj_forward(model, data)
+            if k == 0:
+                env._pre_action(action, True)  # robosuite's own: goal, gripper, histories
+            else:
+                data.ctrl[self._actuators] = self._arm_torques()
+            if lite:
+                mujoco.mj_step2(model, data)
+            else:
+                mujoco.mj_step(model, data)
+            env._update_observables()
+        env.cur_time += env.control_timestep
+        reward, _, _ = env._post_action(action)
+        self.osc.new_update = True  # robosuite's controller recomputes its state at the next goal
+        return env._get_observations(), float(reward)
+
+    def _current_osc(self) -> Any:
+        robot = self.env.robots[0]
+        return robot.composite_controller.part_controllers[robot.arms[0]]
+
+    def _arm_torques(self) -> np.ndarray:
+        """The OSC torques of the current state, clipped to the arm actuators' range."""
+        model, data, osc = self._model, self._data, self.osc
+        qv = self._qvel
+        mujoco.mj_jacSite(model, data, self._jacp, self._jacr, self._site)
+        mujoco.mj_jacSite(model, data, self._base_jacp, self._base_jacr, self._base_site)
+        qvel = data.qvel
+        j_pos = self._jacp[:, qv]
+        j_ori = self._jacr[:, qv]
+        j_full = np.vstack([j_pos, j_ori])
+        ref_pos = data.site_xpos[self._site]
+        ref_ori = data.site_xmat[self._site].reshape(3, 3)
+        origin_pos = data.site_xpos[self._base_site]
+        origin_ori = data.site_xmat[self._base_site].reshape(3, 3)
+
+        desired_pos = origin_pos + np.dot(origin_ori, osc.goal_pos)
+        ori_error = self._orientation_error(np.dot(origin_ori, osc.goal_ori), ref_ori.copy())
+        vel_pos_error = -(np.dot(self._jacp, qvel) - np.dot(self._base_jacp, qvel))
+        vel_ori_error = -(np.dot(self._jacr, qvel) - np.dot(self._base_jacr, qvel))
+        force = (desired_pos - ref_pos) * osc.kp[0:3] + vel_pos_error * osc.kd[0:3]
+        torque = ori_error * osc.kp[3:6] + vel_ori_error * osc.kd[3:6]
+
+        mujoco.mj_fullM(model, self._mass, data.qM)
+        mass = self._mass[qv, :][:, qv]
+        _, lambda_pos, lambda_ori, nullspace = self._opspace_matrices(mass, j_full, j_pos, j_ori)
+        wrench = np.concatenate([np.dot(lambda_pos, force), np.dot(lambda_ori, torque)])
+        torques = np.dot(j_full.T, wrench) + data.qfrc_bias[qv]
+        torques += self._nullspace_torques(mass, nullspace, osc.initial_joint,
+                                           data.qpos[self._qpos], qvel[qv])
+        osc.torques = torques
+        return np.clip(torques, self._ctrl_low, self._ctrl_high)
