@@ -9,7 +9,7 @@ import pytest
 from lotus.cli import main
 from lotus.experiments.config import Config
 from lotus.experiments.logger import read_csv
-from lotus.experiments.report.run_plot import comparison_scale, panels_of
+from lotus.experiments.report.run_plot import comparison_scale, panels_of, x_values
 from lotus.experiments.train import train
 
 
@@ -66,3 +66,18 @@ def test_a_compared_critic_value_below_zero_gets_a_symlog_axis_not_a_log_one():
     assert comparison_scale("q1", [-0.5, 23.0]) == "symlog"
     assert comparison_scale("encoder_grad_norm", [0.0, 1.0]) == "symlog"
     assert comparison_scale("success_rate", [0.0, 0.5]) == "linear"
+
+
+def test_the_episodes_axis_counts_the_episodes_ended_so_far(lotus_run, tmp_path):
+    rows = [{"frames": 100.0, "episodes": 6.0}, {"frames": 200.0, "episodes": math.nan},
+            {"frames": 300.0, "episodes": 7.0}]
+    assert x_values(rows, "frames") == [100.0, 200.0, 300.0]
+    assert x_values(rows, "episodes") == [6.0, 6.0, 13.0]  # a blank count adds none
+    with pytest.raises(ValueError, match="x axis is one of"):
+        x_values(rows, "updates")
+    logged = read_csv(lotus_run / "progress.csv")
+    assert x_values(logged, "episodes")[-1] == sum(r["episodes"] for r in logged) > 0
+    out = tmp_path / "by-episode.png"
+    assert main(["plot", str(lotus_run), "--columns", "return", "--x", "episodes",
+                 "--out", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

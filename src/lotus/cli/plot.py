@@ -16,6 +16,8 @@ def plot_main(argv: Sequence[str]) -> int:
     p.add_argument("--columns", default=None,
                    help="comma list of progress.csv columns: compare the runs on these")
     p.add_argument("--labels", default=None, help="comma list, one per run (default: folder names)")
+    p.add_argument("--x", default="frames", choices=("frames", "episodes"),
+                   help="x axis when comparing: frames (default) or episodes ended so far")
     p.add_argument("--out", default=None,
                    help="the PNG to write (default <run_dir>/curves.png; required to compare)")
     args = p.parse_args(list(argv))
@@ -25,5 +27,5 @@ def plot_main(argv: Sequence[str]) -> int:
     if args.columns is None or args.out is None:
         p.error("comparing runs needs --columns and --out")
     labels = args.labels.split(",") if args.labels else None
-    print(plot_runs(args.run_dirs, args.columns.split(","), args.out, labels))
+    print(plot_runs(args.run_dirs, args.columns.split(","), args.out, labels, args.x))
     return 0

@@ -100,12 +100,34 @@ def comparison_scale(column: str, values: list[float]) -> str:
     return "log" if all(v > 0 for v in values) else "symlog"
 
 
+X_AXES = ("frames", "episodes")
+
+
+def x_values(rows: list[dict[str, float]], x: str) -> list[float]:
+    """Each row's position on the x axis: its ``frames``, or with ``x="episodes"`` the episodes
+    ended up to and including that row (the running sum of the ``episodes`` column; a row
+    whose count is blank adds none)."""
+    if x == "frames":
+        return [r["frames"] for r in rows]
+    if x != "episodes":
+        raise ValueError(f"lotus plot: the x axis is one of {list(X_AXES)}, got {x!r}")
+    total, positions = 0.0, []
+    for r in rows:
+        count = r.get("episodes", math.nan)
+        total += 0.0 if math.isnan(count) else count
+        positions.append(total)
+    return positions
+
+
 def plot_runs(run_dirs: list[str | Path], columns: list[str], out: str | Path,
-              labels: list[str] | None = None) -> Path:
-    """Several runs on shared axes, one panel per column against frames; ``labels`` default to
-    the folder names. A column no run logs is a ``ValueError`` naming the columns there are."""
+              labels: list[str] | None = None, x: str = "frames") -> Path:
+    """Several runs on shared axes, one panel per column against ``x`` (frames, or episodes:
+    :func:`x_values`); ``labels`` default to the folder names. A column no run logs is a
+    ``ValueError`` naming the columns there are."""
     from matplotlib.ticker import EngFormatter
 
+    if x not in X_AXES:
+        raise ValueError(f"lotus plot: the x axis is one of {list(X_AXES)}, got {x!r}")
     if not run_dirs or not columns:
         raise ValueError("lotus plot: comparing runs needs at least one run and one column")
     labels = labels or [Path(d).name for d in run_dirs]
@@ -123,7 +145,7 @@ def plot_runs(run_dirs: list[str | Path], columns: list[str], out: str | Path,
     for ax, column in zip(axes[:, 0], columns, strict=True):
         values = []
         for rows, label in zip(data, labels, strict=True):
-            points = [(r["frames"], r[column]) for r in rows
+            points = [(at, r[column]) for at, r in zip(x_values(rows, x), rows, strict=True)
                       if column in r and math.isfinite(r[column])]
             if points:
                 ax.plot(*zip(*points, strict=True), label=label, linewidth=1.2)
@@ -136,7 +158,7 @@ def plot_runs(run_dirs: list[str | Path], columns: list[str], out: str | Path,
         ax.set_title(column, fontsize=10, loc="left")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="best")
-    axes[-1, 0].set_xlabel("frames")
+    axes[-1, 0].set_xlabel(x)
     axes[-1, 0].xaxis.set_major_formatter(EngFormatter())
     fig.tight_layout()
     out = Path(out)
