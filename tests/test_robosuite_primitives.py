@@ -200,6 +200,47 @@ def test_grasp_reach_open_stacks_the_cube_in_every_env_of_a_batch() -> None:
         assert info["episode_length"][i] == 4
 
 
+def push_towards(world, target_xy: np.ndarray, gap: float = 0.08) -> np.ndarray:
+    """A push of Cleanup's jello box towards ``target_xy``: the closed fingers start ``gap``
+    behind the box's centre at its height and move through it by up to 15 cm an axis."""
+    box = world.object_pose(0, "jello")[:3]
+    d = target_xy - box[:2]
+    u = d / np.linalg.norm(d)
+    start = np.array([*(box[:2] - u * gap), box[2]])
+    delta = np.clip(d + u * (gap - 0.05), -0.15, 0.15)  # 0.05: the box's half width
+    return prim.encode("push", [*CONFIG.parameters(start), 0.0,
+                                *(np.array([*delta, 0.0]) / np.asarray(CONFIG.push_scale))])
+
+
+@needs_robosuite
+@pytest.mark.parametrize("seed", [2, 6])
+def test_pushes_then_grasp_reach_open_make_the_papers_cleanup_task_true(seed: int) -> None:
+    """φ_cleanup = F (push_jellobox & F pnp_spamcan) becomes TRUE on the real simulation from a
+    script of primitives on the object states: push the jello box towards its target (twice at
+    most), grasp the spam can, reach over the bin, open. (With the jello box placed near the
+    table's far corner, e.g. seed 5, this script fails: the arm does not get behind the box at
+    table height within push's step limit.)"""
+    env = gym.make("lotus/Cleanup-v0", action_space="primitives")
+    env.reset(seed=seed)
+    world = env.unwrapped.world
+    robosuite_env = world.envs[0]
+    env.step(prim.encode("atomic", [0, 0, 0, 0, 0, 0, -1]))  # let the objects land
+    for _ in range(2):
+        _, _, _, _, info = env.step(push_towards(world, robosuite_env.push_target))
+        if "push_jellobox" in info["label"]:
+            break
+    assert info["formula"] == parse("F pnp_spamcan")
+    env.step(prim.encode("grasp", [*CONFIG.parameters(world.object_pose(0, "spam")[:3]), 0.0]))
+    assert "spamcan_grasped" in env.unwrapped.label()
+    env.step(reach_action(np.array([*robosuite_env.bin_pos[:2], 0.9])))
+    assert {"spamcan_grasped", "spamcan_lifted"} <= env.unwrapped.label()
+    _, reward, terminated, _, info = env.step(prim.encode("open"))
+    assert terminated and info["success"] and info["formula"] is TRUE
+    assert reward >= 1.0  # r_φ plus the release's Σ R̃
+    assert robosuite_env._check_success()  # robosuite's own test agrees
+    env.close()
+
+
 @needs_robosuite
 def test_a_label_that_holds_only_inside_a_call_still_progresses_the_task() -> None:
     """Scripted labels per control step (the labelling replaced): `cube_grasped` holds at the
