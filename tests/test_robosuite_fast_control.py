@@ -49,6 +49,27 @@ def test_fast_control_steps_as_robosuite_does(task: str) -> None:
     assert fast.envs[0].timestep == slow.envs[0].timestep == 10 + slow._settle_steps
 
 
+def test_the_compiled_osc_law_gives_robosuites_torques_on_a_moving_arm() -> None:
+    """osc_torques on one state against robosuite's own OSC run_controller on the same state
+    (both before the actuator clip), at several states of a random-action rollout."""
+    from lotus.envs.robosuite.fast_control import FastControl
+    from lotus.envs.robosuite.manipulation_vec import make_suite_env
+
+    env = make_suite_env("stack")
+    env.reset()
+    stepper = FastControl(env)
+    rng = np.random.default_rng(2)
+    for _ in range(6):
+        stepper.step(rng.uniform(-1, 1, 7))
+        ours = stepper._arm_torques().copy()
+        unclipped = stepper.osc.torques.copy()
+        theirs = stepper.osc.run_controller()  # robosuite's law on the same state
+        np.testing.assert_allclose(unclipped, theirs, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(ours, np.clip(theirs, stepper._ctrl_low, stepper._ctrl_high),
+                                   rtol=1e-9, atol=1e-9)
+    assert np.abs(theirs).max() > 0.1  # a real torque, not zeros on both sides
+
+
 def test_fast_control_refuses_a_controller_it_does_not_reproduce() -> None:
     from robosuite.controllers import load_composite_controller_config
 

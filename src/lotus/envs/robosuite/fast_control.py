@@ -9,9 +9,11 @@ What is kept and what is replaced. The first physics step of a control step is r
 (``env._pre_action(action, policy_step=True)``): it sets the OSC goal from the action, the
 gripper command and the robot's proprioceptive histories exactly as ``env.step`` does. The other
 physics steps run the same operational-space law with the same numbers, read straight from
-MuJoCo's arrays: the goal the first step set (in the arm base's frame), the controller's gains,
-robosuite's own ``orientation_error``, ``opspace_matrices`` and ``nullspace_torques``, gravity
-compensation from ``qfrc_bias``, the result clipped to the actuators' control range. The gripper
+MuJoCo's arrays and computed in one numba-compiled function (:func:`osc_torques`): the goal the
+first step set (in the arm base's frame), the controller's gains, the orientation error, the
+operational-space inertias (pseudo-inverses, as robosuite takes them), the null-space pull
+towards the reset-time joints, gravity compensation from ``qfrc_bias``, the result clipped to the
+actuators' control range. The gripper
 command does not change within a control step (robosuite's gripper controller has no
 interpolator here), so the first step's stays in ``ctrl``. Observables are updated at every
 physics step and the reward and observation computed at the end, as in ``env.step``.
@@ -51,12 +53,8 @@ class FastControl:
         self._bind()
 
     def _bind(self) -> None:
-        import_robosuite()  # this module imports without robosuite; binding needs it
-        from robosuite.utils import control_utils
-
-        self._orientation_error = control_utils.orientation_error
-        self._opspace_matrices = control_utils.opspace_matrices
-        self._nullspace_torques = control_utils.nullspace_torques
+        import_robosuite()  # this module imports without robosuite (and numba); binding needs it
+        self._kernel = _compiled_osc_torques()
         env = self.env
         if len(env.robots) != 1:
             raise UnsupportedController(f"fast control drives one arm, got {len(env.robots)} "
@@ -139,31 +137,91 @@ class FastControl:
     def _arm_torques(self) -> np.ndarray:
         """The OSC torques of the current state, clipped to the arm actuators' range."""
         model, data, osc = self._model, self._data, self.osc
-        qv = self._qvel
         mujoco.mj_jacSite(model, data, self._jacp, self._jacr, self._site)
         mujoco.mj_jacSite(model, data, self._base_jacp, self._base_jacr, self._base_site)
-        qvel = data.qvel
-        j_pos = self._jacp[:, qv]
-        j_ori = self._jacr[:, qv]
-        j_full = np.vstack([j_pos, j_ori])
-        ref_pos = data.site_xpos[self._site]
-        ref_ori = data.site_xmat[self._site].reshape(3, 3)
-        origin_pos = data.site_xpos[self._base_site]
-        origin_ori = data.site_xmat[self._base_site].reshape(3, 3)
-
-        desired_pos = origin_pos + np.dot(origin_ori, osc.goal_pos)
-        ori_error = self._orientation_error(np.dot(origin_ori, osc.goal_ori), ref_ori.copy())
-        vel_pos_error = -(np.dot(self._jacp, qvel) - np.dot(self._base_jacp, qvel))
-        vel_ori_error = -(np.dot(self._jacr, qvel) - np.dot(self._base_jacr, qvel))
-        force = (desired_pos - ref_pos) * osc.kp[0:3] + vel_pos_error * osc.kd[0:3]
-        torque = ori_error * osc.kp[3:6] + vel_ori_error * osc.kd[3:6]
-
         mujoco.mj_fullM(model, self._mass, data.qM)
-        mass = self._mass[qv, :][:, qv]
-        _, lambda_pos, lambda_ori, nullspace = self._opspace_matrices(mass, j_full, j_pos, j_ori)
-        wrench = np.concatenate([np.dot(lambda_pos, force), np.dot(lambda_ori, torque)])
-        torques = np.dot(j_full.T, wrench) + data.qfrc_bias[qv]
-        torques += self._nullspace_torques(mass, nullspace, osc.initial_joint,
-                                           data.qpos[self._qpos], qvel[qv])
+        torques = self._kernel(
+            self._jacp, self._jacr, self._base_jacp, self._base_jacr, self._mass, data.qvel,
+            data.qpos, data.qfrc_bias, self._qpos, self._qvel, data.site_xpos[self._site],
+            data.site_xmat[self._site], data.site_xpos[self._base_site],
+            data.site_xmat[self._base_site], osc.goal_pos, osc.goal_ori, osc.kp, osc.kd,
+            osc.initial_joint)
         osc.torques = torques
         return np.clip(torques, self._ctrl_low, self._ctrl_high)
+
+
+NULLSPACE_KP = 10.0  # robosuite's null-space joint gain (its ``nullspace_torques`` default)
+
+
+def osc_torques(jacp: np.ndarray, jacr: np.ndarray, base_jacp: np.ndarray,
+                base_jacr: np.ndarray, mass_full: np.ndarray, qvel: np.ndarray,
+                qpos: np.ndarray, qfrc_bias: np.ndarray, qpos_index: np.ndarray,
+                qvel_index: np.ndarray, site_pos: np.ndarray, site_mat: np.ndarray,
+                origin_pos: np.ndarray, origin_mat: np.ndarray, goal_pos: np.ndarray,
+                goal_ori: np.ndarray, kp: np.ndarray, kd: np.ndarray,
+                initial_joint: np.ndarray) -> np.ndarray:
+    """Operational-space torques of one arm with decoupled position and orientation (Khatib
+    1987), as robosuite's OSC_POSE computes them, before the actuator clip.
+
+    ``jacp``/``jacr``: the end-effector site's Jacobians (3 x nv), ``base_*`` the arm base's;
+    ``mass_full``: the full nv x nv inertia; ``goal_pos``/``goal_ori``: the goal in the base's
+    frame; ``site_mat``/``origin_mat``: row-major 3 x 3 rotations as MuJoCo stores them (9,).
+    Plain numpy, compiled with numba by :class:`FastControl`.
+    """
+    n = qvel_index.shape[0]
+    j_full = np.empty((6, n))
+    for c in range(n):
+        j_full[:3, c] = jacp[:, qvel_index[c]]
+        j_full[3:, c] = jacr[:, qvel_index[c]]
+    j_pos = np.ascontiguousarray(j_full[:3])
+    j_ori = np.ascontiguousarray(j_full[3:])
+    current = site_mat.reshape(3, 3)
+    origin = origin_mat.reshape(3, 3)
+    desired_pos = origin_pos + origin @ goal_pos
+    desired = origin @ goal_ori
+    # Orientation error: half the sum of the cross products of the current and desired axes.
+    ori_error = 0.5 * (np.cross(current[:, 0], desired[:, 0])
+                       + np.cross(current[:, 1], desired[:, 1])
+                       + np.cross(current[:, 2], desired[:, 2]))
+    vel_pos_error = -(jacp @ qvel - base_jacp @ qvel)
+    vel_ori_error = -(jacr @ qvel - base_jacr @ qvel)
+    force = (desired_pos - site_pos) * kp[0:3] + vel_pos_error * kd[0:3]
+    torque = ori_error * kp[3:6] + vel_ori_error * kd[3:6]
+
+    mass = np.empty((n, n))
+    for r in range(n):
+        for c in range(n):
+            mass[r, c] = mass_full[qvel_index[r], qvel_index[c]]
+    mass_inv = np.linalg.inv(mass)
+    lambda_full = np.linalg.pinv(j_full @ mass_inv @ j_full.T)
+    lambda_pos = np.linalg.pinv(j_pos @ mass_inv @ j_pos.T)
+    lambda_ori = np.linalg.pinv(j_ori @ mass_inv @ j_ori.T)
+    j_bar = mass_inv @ j_full.T @ lambda_full
+    nullspace = np.eye(n) - j_bar @ j_full
+
+    wrench = np.concatenate((lambda_pos @ force, lambda_ori @ torque))
+    arm_qpos = np.empty(n)
+    arm_qvel = np.empty(n)
+    arm_bias = np.empty(n)
+    for c in range(n):
+        arm_qpos[c] = qpos[qpos_index[c]]
+        arm_qvel[c] = qvel[qvel_index[c]]
+        arm_bias[c] = qfrc_bias[qvel_index[c]]
+    torques = j_full.T @ wrench + arm_bias
+    # The null space pulls towards the reset-time joints, critically damped.
+    pose = mass @ (NULLSPACE_KP * (initial_joint - arm_qpos)
+                   - 2.0 * np.sqrt(NULLSPACE_KP) * arm_qvel)
+    return torques + nullspace.T @ pose
+
+
+_COMPILED: list = []
+
+
+def _compiled_osc_torques():
+    """:func:`osc_torques` compiled by numba (once per process; numba caches the machine code
+    on disk, next to this module)."""
+    if not _COMPILED:
+        import numba
+
+        _COMPILED.append(numba.njit(cache=True)(osc_torques))
+    return _COMPILED[0]
