@@ -94,7 +94,7 @@ class RobosuiteVec:
         dense_reward: weight of R̃ (0 leaves only the task reward of the TL-MDP).
         control_freq: control steps per simulated second.
         fast_control: step through :class:`~lotus.envs.robosuite.fast_control.FastControl`
-            (the same control step as robosuite's ``env.step``, ~2x cheaper); False steps
+            (the same control step as robosuite's ``env.step``, ~2.5x cheaper); False steps
             through ``env.step`` itself.
         suite_options: further keyword arguments of the robosuite env (e.g. ``lite_physics``).
     """
