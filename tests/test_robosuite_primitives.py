@@ -202,11 +202,13 @@ def test_grasp_reach_open_stacks_the_cube_in_every_env_of_a_batch() -> None:
 
 def push_towards(world, target_xy: np.ndarray, gap: float = 0.08) -> np.ndarray:
     """A push of Cleanup's jello box towards ``target_xy``: the closed fingers start ``gap``
-    behind the box's centre at its height and move through it by up to 15 cm an axis."""
+    behind the box's centre and move through it by up to 15 cm an axis. Aimed at the table top:
+    a reach stops within 2 cm of its target, so one aimed at the box's centre (1.5 cm above the
+    table) stops above the box's top and the fingers pass over it."""
     box = world.object_pose(0, "jello")[:3]
     d = target_xy - box[:2]
     u = d / np.linalg.norm(d)
-    start = np.array([*(box[:2] - u * gap), box[2]])
+    start = np.array([*(box[:2] - u * gap), 0.80])
     delta = np.clip(d + u * (gap - 0.05), -0.15, 0.15)  # 0.05: the box's half width
     return prim.encode("push", [*CONFIG.parameters(start), 0.0,
                                 *(np.array([*delta, 0.0]) / np.asarray(CONFIG.push_scale))])
@@ -217,9 +219,8 @@ def push_towards(world, target_xy: np.ndarray, gap: float = 0.08) -> np.ndarray:
 def test_pushes_then_grasp_reach_open_make_the_papers_cleanup_task_true(seed: int) -> None:
     """φ_cleanup = F (push_jellobox & F pnp_spamcan) becomes TRUE on the real simulation from a
     script of primitives on the object states: push the jello box towards its target (twice at
-    most), grasp the spam can, reach over the bin, open. (With the jello box placed near the
-    table's far corner, e.g. seed 5, this script fails: the arm does not get behind the box at
-    table height within push's step limit.)"""
+    most), grasp the spam can, reach over the bin, open. (This script finishes 20 of the seeds
+    0-29; where it fails, the jello box starts at x >= 0.10 m, the table's far half.)"""
     env = gym.make("lotus/Cleanup-v0", action_space="primitives")
     env.reset(seed=seed)
     world = env.unwrapped.world
