@@ -18,6 +18,6 @@ for encoder in "$@"; do
         "$commit" --algo sac --env "$task" --encoder "$encoder" --frames "$calls" --seed 1 \
         env.num_envs=1 env.options.action_space=primitives \
         env.options.primitive_episode_length=15 \
-        sac.alpha=0.1 sac.learning_starts=1000 sac.buffer_size=100000 \
+        sac.alpha=0.01 sac.learning_starts=1000 sac.buffer_size=100000 \
         sac.steps_per_iteration=100 checkpoint_every=10 log.tensorboard=false
 done

@@ -213,7 +213,10 @@ def test_peg_task_progresses_on_the_peg_poses_and_pays_eq1() -> None:
     world.set_object_pose(0, "peg", [hole[0], hole[1], 0.8 + 0.05 + 0.001])
     _, reward, terminated, _, info = env.step(ZERO)
     assert terminated and info["success"] and info["formula"] is TRUE
-    assert reward == pytest.approx(float(world.reward[0]) + 1.0)
+    # R̃ + r_φ + the early-success bonus: R̃'s best step (1) for each of the steps left.
+    left = world.episode_length - int(world.steps[0])
+    assert left == 500 - 7  # 5 settling steps and 2 posed ones
+    assert reward == pytest.approx(float(world.reward[0]) + 1.0 + left)
     assert float(world.reward[0]) == pytest.approx(1.0)  # R̃: inserted is the top stage
 
 
@@ -235,9 +238,21 @@ def test_cleanup_progresses_on_the_object_states_and_pays_eq1() -> None:
     world.set_object_pose(0, "spam", [*e.bin_pos[:2], 0.84])
     _, reward, terminated, _, info = env.step(ZERO)
     assert info["formula"] is TRUE and terminated and info["success"]
-    assert reward == pytest.approx(float(world.reward[0]) + 1.0)  # R̃ + r_φ
+    # R̃ + r_φ + R̃'s best step (1) for each of the 498 steps left.
+    assert reward == pytest.approx(float(world.reward[0]) + 1.0 + 498)
     # R̃ is MAPLE's shape normalised: both parts done is 1.
     assert float(world.reward[0]) == pytest.approx(1.0, abs=0.01)
+    # Without the bonus, eq. 1 alone: R̃ + r_φ.
+    env = gym.make("lotus/Cleanup-v0", success_bonus=False)
+    env.reset(seed=3)
+    world = env.unwrapped.world
+    e = world.envs[0]
+    world.set_object_pose(0, "jello", [*e.push_target, e.jello_pos[2]])
+    env.step(ZERO)
+    world.set_object_pose(0, "spam", [*e.bin_pos[:2], 0.84])
+    _, reward, terminated, _, info = env.step(ZERO)
+    assert terminated and info["success"]
+    assert reward == pytest.approx(float(world.reward[0]) + 1.0)
 
 
 @needs_robosuite
@@ -262,7 +277,7 @@ def test_stack_task_progresses_on_a_scripted_label_sequence() -> None:
         if step < 3:
             assert not terminated and reward == pytest.approx(dense)
     assert expected is TRUE and terminated and info["success"]
-    assert reward == pytest.approx(dense + 1.0)
+    assert reward == pytest.approx(dense + 1.0 + (500 - 4))  # + 1 for each step left
 
 
 def _up(height: float) -> np.ndarray:
@@ -346,7 +361,8 @@ def test_a_scripted_physical_grasp_and_stack_makes_the_stack_task_true(seed: int
     for step_info in run.infos:
         expected = progress(expected, step_info["label"])
         assert step_info["formula"] == expected
-    assert run.rewards[-1] == pytest.approx(float(env.unwrapped.world.reward[0]) + 1.0)
+    left = 500 - len(run.infos)  # the early-success bonus: R̃'s best step for each step left
+    assert run.rewards[-1] == pytest.approx(float(env.unwrapped.world.reward[0]) + 1.0 + left)
     assert len(run.infos) < 200
 
 

@@ -263,7 +263,7 @@ def test_a_label_that_holds_only_inside_a_call_still_progresses_the_task() -> No
     for label in seen:
         expected = progress(expected, label)
     assert info["formula"] == expected and not terminated
-    assert reward == pytest.approx(float(world.reward[0]))  # Σ R̃ of the call's steps
+    assert reward == pytest.approx(float(world.reward[0]))  # R̃: the mean of the steps' rewards
     # lifted at the 2nd control step, stacked at the 4th: TRUE there, the call stops.
     script = iter([(True, False, False, False), (True, True, False, False),
                    (False, True, False, False), (False, True, True, True)]
@@ -272,7 +272,34 @@ def test_a_label_that_holds_only_inside_a_call_still_progresses_the_task() -> No
     _, reward, terminated, _, info = env.step(reach_action(np.array([-0.2, -0.2, 0.85])))
     assert len(world.last_substep_labels[0]) == 4
     assert terminated and info["success"] and info["formula"] is TRUE
-    assert reward == pytest.approx(float(world.reward[0]) + 1.0)
+    # R̃ + r_φ + the early-success bonus: the best call (1) for each of the 148 calls left.
+    assert reward == pytest.approx(float(world.reward[0]) + 1.0 + 148)
+
+
+@needs_robosuite
+def test_a_calls_reward_is_the_mean_of_its_control_steps_or_maples_sum() -> None:
+    from lotus.envs.robosuite.primitive_world import PrimitiveWorld
+
+    worlds = {how: PrimitiveWorld(1, manipulation="stack", call_reward=how,
+                                  primitive_episode_length=10, dense_reward=2.0)
+              for how in ("mean", "sum")}
+    target = reach_action(np.array([0.0, 0.0, 0.85]))[None]
+    for world in worlds.values():
+        world.reset_envs([0], [4])
+        world.step_world(target)
+    steps = len(worlds["mean"].last_substep_labels[0])
+    assert steps > 5 and steps == len(worlds["sum"].last_substep_labels[0])  # the same call
+    mean, total = float(worlds["mean"].reward[0]), float(worlds["sum"].reward[0])
+    assert 0.0 < mean <= 1.0 and total == pytest.approx(mean * steps, rel=1e-5)
+    # What an early success forfeits: the best call for each of the 9 calls left, times the
+    # weight 2: 1 a call with the mean, the longest step limit (60) with the sum.
+    first = np.array([0])
+    assert worlds["mean"].early_end_bonus(first)[0] == pytest.approx(9 * 1.0 * 2.0)
+    assert worlds["sum"].early_end_bonus(first)[0] == pytest.approx(9 * 60 * 2.0)
+    quiet = PrimitiveWorld(1, manipulation="stack", success_bonus=False)
+    assert quiet.early_end_bonus(first)[0] == 0.0
+    with pytest.raises(ValueError, match="call_reward must be one of"):
+        PrimitiveWorld(1, manipulation="stack", call_reward="max")
 
 
 # --------------------------------------------------------------------------- options
@@ -326,7 +353,8 @@ def test_grasp_and_two_reaches_insert_the_peg_through_labels_seen_inside_the_cal
     assert "peg_inserted" in info["label"] and e._check_success()
     assert not any("peg_aligned" in end for end in ends)
     assert any("peg_aligned" in label for label in inside)
-    assert reward == pytest.approx(float(world.reward[0]) + 1.0)
+    # R̃ + r_φ + the early-success bonus: the best call (1) for each of the 146 calls left.
+    assert reward == pytest.approx(float(world.reward[0]) + 1.0 + 146)
 
 
 # --------------------------------------------------------------------------- pickling, training

@@ -20,7 +20,10 @@ Stack 23, Cleanup 26, NutAssembly 14, PegInsertion 16). No camera images.
 
 Reward: robosuite's dense (shaped) reward of the task, normalised to [0, 1] by robosuite
 (``reward_scale=1``), times ``dense_reward``; this is the R̃ that the TL-MDP adds the task
-reward r_φ to. Never terminates by itself; the task wrapper ends an episode on success.
+reward r_φ to. Never terminates by itself; the task wrapper ends an episode on success, and then
+pays :meth:`RobosuiteVec.early_end_bonus` (R̃'s best step, 1 × the weight, for every step left:
+DexArt's early-success bonus, ``lotus.envs.worlds.forfeited_reward``), without which finishing
+would forfeit the rest of the dense stream and the best policy would linger short of the goal.
 
 Seeding: env i's generator (``rngs[i]``) is the robosuite env's ``rng`` and its object placement
 sampler's, so a seed fixes the objects' start poses and the arm's start-joint noise; MuJoCo is
@@ -44,6 +47,7 @@ from lotus.envs.robosuite.suite import import_robosuite
 from lotus.envs.worlds import (
     check_num_envs,
     check_render_mode,
+    forfeited_reward,
     observe_rows,
     read_only_zeros,
     reseed,
@@ -93,6 +97,8 @@ class RobosuiteVec:
         episode_length: steps before truncation.
         dense_reward: weight of R̃ (0 leaves only the task reward of the TL-MDP).
         control_freq: control steps per simulated second.
+        success_bonus: on an early success, pay R̃'s best step for every step left
+            (:meth:`early_end_bonus`); False: r_φ alone.
         fast_control: step through :class:`~lotus.envs.robosuite.fast_control.FastControl`
             (the same control step as robosuite's ``env.step``, ~2.5x cheaper); False steps
             through ``env.step`` itself.
@@ -104,7 +110,8 @@ class RobosuiteVec:
     def __init__(self, num_envs: int, render_mode: str | None = None, *,
                  manipulation: str = "stack",
                  episode_length: int = EPISODE_LENGTH, dense_reward: float = 1.0,
-                 control_freq: float = 20, fast_control: bool = True,
+                 control_freq: float = 20, success_bonus: bool = True,
+                 fast_control: bool = True,
                  suite_options: dict[str, Any] | None = None) -> None:
         check_num_envs(num_envs)
         check_render_mode(render_mode, METADATA["render_modes"])
@@ -114,6 +121,7 @@ class RobosuiteVec:
         self.manipulation = manipulation
         self.episode_length = int(episode_length)
         self.dense_weight = float(dense_reward)
+        self.success_bonus = bool(success_bonus)
         self.propositions: tuple[str, ...] = info.propositions
         self.label_sets: tuple[frozenset[str], ...] = lab.label_sets(manipulation)
         self._labelling = info.labelling
@@ -161,6 +169,14 @@ class RobosuiteVec:
             self.reward[i] = 0.0
             labels[i] = lab.label_id(self._labelling(env))
         self.labels = labels
+
+    def early_end_bonus(self, index: np.ndarray) -> np.ndarray:
+        """What ending envs ``index`` now forfeits: R̃'s best step (robosuite's reward is at most 1
+        at ``reward_scale=1``) times its weight for every step left; the task wrapper pays it on
+        success. Zeros with ``success_bonus=False``."""
+        if not self.success_bonus:
+            return np.zeros(len(index), dtype=np.float32)
+        return forfeited_reward(self.steps[index], self.episode_length, self.dense_weight)
 
     def step_world(self, actions: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

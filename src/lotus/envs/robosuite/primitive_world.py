@@ -7,9 +7,20 @@ is the argmax of the scores, its parameters are rescaled to the workspace
 (:mod:`lotus.envs.robosuite.primitives`). Why a flat Box: SAC needs a continuous action, see
 ``docs/robosuite.md`` ("How SAC handles the hybrid action").
 
-Per call: R̃ is the sum of the control steps' dense rewards (MAPLE's skill controller sums them),
-times ``dense_reward``; the observation and the label are those after the last control step; the
-episode is ``primitive_episode_length`` calls (MAPLE: 150), never a number of control steps.
+Per call: R̃ is the mean of the control steps' dense rewards (``call_reward="mean"``, the
+default) or their sum (``"sum"``, MAPLE's skill controller), times ``dense_reward``; the
+observation and the label are those after the last control step; the episode is
+``primitive_episode_length`` calls (MAPLE: 150), never a number of control steps.
+
+Why the mean by default: robosuite's per-step reward is in [0, 1], so a call's mean is too, and
+a call earns the same for the same states whether it took 5 control steps or 50. The sum pays a
+call by its length: an agent is paid for slow calls near a rewarding state, a success that ends
+the episode forfeits up to 60 × the best step for every call left, and the bootstrapped values
+reach ~(mean call reward)/(1 − γ), 50-150 at γ 0.99 (measured: ``docs/results.md`` §9).
+
+On an early success the task env adds :meth:`PrimitiveWorld.early_end_bonus`: the best a call
+could have paid (1 × the weight with the mean; the longest call's step limit × the weight with
+the sum) for every call left, DexArt's early-success bonus (``success_bonus=False``: r_φ alone).
 
 **Labels at every control step.** A proposition may hold only in the middle of a call (the cube
 grasped while a release opens the fingers, an object pushed through a region). A task env that
@@ -33,9 +44,10 @@ from gymnasium import spaces
 
 from lotus.envs.robosuite import primitives as prim
 from lotus.envs.robosuite.manipulation_vec import METADATA, RobosuiteVec
-from lotus.envs.worlds import read_only_zeros
+from lotus.envs.worlds import forfeited_reward, read_only_zeros
 
 PRIMITIVE_EPISODE_LENGTH = 150  # primitive calls (MAPLE's)
+CALL_REWARDS = ("mean", "sum")  # how a call's R̃ comes from its control steps' rewards
 
 #: ``hook(env index, label id) -> True`` when progressing that env's task with the label
 #: would decide it (the call stops there); otherwise the hook has progressed it.
@@ -49,7 +61,10 @@ class PrimitiveWorld:
         num_envs, render_mode, manipulation, control_freq, suite_options: as
             :class:`RobosuiteVec`'s.
         primitive_episode_length: primitive calls before truncation (MAPLE: 150).
-        dense_reward: weight of R̃ (the summed dense reward of a call's control steps).
+        dense_reward: weight of R̃ (the mean, or sum, of a call's control steps' dense rewards).
+        call_reward: ``"mean"`` (default) or ``"sum"`` (MAPLE's) of the control steps' rewards.
+        success_bonus: on an early success, pay the best call's R̃ for every call left
+            (:meth:`early_end_bonus`); False: r_φ alone.
         primitive_config: workspace, lift height, thresholds
             (:class:`~lotus.envs.robosuite.primitives.PrimitiveConfig`).
     """
@@ -58,7 +73,8 @@ class PrimitiveWorld:
 
     def __init__(self, num_envs: int, render_mode: str | None = None, *,
                  primitive_episode_length: int = PRIMITIVE_EPISODE_LENGTH,
-                 dense_reward: float = 1.0,
+                 dense_reward: float = 1.0, call_reward: str = "mean",
+                 success_bonus: bool = True,
                  primitive_config: prim.PrimitiveConfig | None = None,
                  **world: Any) -> None:
         if "episode_length" in world:
@@ -68,6 +84,9 @@ class PrimitiveWorld:
         if int(primitive_episode_length) < 1:
             raise ValueError(f"primitive_episode_length must be at least 1, got "
                              f"{primitive_episode_length}")
+        if call_reward not in CALL_REWARDS:
+            raise ValueError(f"call_reward must be one of {list(CALL_REWARDS)}, got "
+                             f"{call_reward!r}")
         # The control steps are never truncated: the episode is counted here, in calls.
         self.inner = RobosuiteVec(num_envs, render_mode, episode_length=np.iinfo(np.int64).max,
                                   **world)
@@ -77,6 +96,8 @@ class PrimitiveWorld:
         self.manipulation = self.inner.manipulation
         self.episode_length = int(primitive_episode_length)
         self.dense_weight = float(dense_reward)
+        self.call_reward = call_reward
+        self.success_bonus = bool(success_bonus)
         self.propositions = self.inner.propositions
         self.label_sets = self.inner.label_sets
         self.single_observation_space = self.inner.single_observation_space
@@ -86,7 +107,7 @@ class PrimitiveWorld:
         n = num_envs
         self.steps = np.zeros(n, dtype=np.int64)  # primitive calls this episode
         self.substeps = np.zeros(n, dtype=np.int64)  # control steps this episode
-        self.reward = np.zeros(n, dtype=np.float32)  # summed raw R̃ of the last call
+        self.reward = np.zeros(n, dtype=np.float32)  # raw R̃ of the last call (mean or sum)
         # The last call's primitive and the label id of each of its control steps (kept across
         # a reset, so that they describe the call that ended an episode too).
         self.last_primitive = ["" for _ in range(n)]
@@ -123,6 +144,16 @@ class PrimitiveWorld:
             # last_primitive / last_substep_labels stay: they describe the call that ended
             # the episode, and the task env resets a finished env in that same step.
 
+    def early_end_bonus(self, index: np.ndarray) -> np.ndarray:
+        """What ending envs ``index`` now forfeits: the best R̃ a call could pay (robosuite's
+        per-step reward is at most 1: 1 for the mean, the longest step limit for the sum) times
+        the weight, for every call left; the task env pays it on success. Zeros with
+        ``success_bonus=False``."""
+        if not self.success_bonus:
+            return np.zeros(len(index), dtype=np.float32)
+        best = 1.0 if self.call_reward == "mean" else float(max(self.config.max_substeps.values()))
+        return forfeited_reward(self.steps[index], self.episode_length, best * self.dense_weight)
+
     def step_world(self, actions: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """One primitive call in every env (serially); ``(R̃, terminated, truncated, label
@@ -143,7 +174,7 @@ class PrimitiveWorld:
 
     def _call(self, i: int, name: str, params: np.ndarray) -> float:
         """Run primitive ``name`` in env ``i`` to its end (or to the control step that decides
-        the task); the summed raw R̃."""
+        the task); the raw R̃ of its control steps, their mean or sum (``call_reward``)."""
         pos, rot = self.inner.eef_pose(i)
         primitive = prim.Primitive(name, params, self.config, gripper=self._gripper[i],
                                    start_rotation=rot, home_rotation=self._home[i])
@@ -162,7 +193,7 @@ class PrimitiveWorld:
         self.substeps[i] += len(seen)
         self.last_primitive[i] = name
         self.last_substep_labels[i] = seen
-        return total
+        return total / len(seen) if self.call_reward == "mean" else total
 
     def observe(self, index: np.ndarray | None = None) -> np.ndarray:
         return self.inner.observe(index)
