@@ -1,8 +1,8 @@
-"""One robosuite control step, the same as ``env.step`` computes it, at about a third of its cost.
+"""One robosuite control step, the same as ``env.step`` computes it, at ~40% of its cost.
 
 Why: robosuite's OSC controller runs at every one of a control step's 25 physics steps, and its
-Python (name lookups, property chains, per-call assertions, array copies) costs ~0.3 ms a
-physics step against MuJoCo's ~0.05 ms (``docs/benchmarks.md``). A behaviour primitive is
+Python (name lookups, property chains, per-call assertions, array copies) is most of a physics
+step: MuJoCo's own part is 12-15% (``docs/benchmarks.md``). A behaviour primitive is
 ~20-35 control steps, so that Python is most of a primitive call.
 
 What is kept and what is replaced. The first physics step of a control step is robosuite's own
@@ -49,12 +49,12 @@ class FastControl:
     """
 
     def __init__(self, env: Any) -> None:
+        import_robosuite()  # this module imports without robosuite (and numba); stepping needs it
+        self._kernel = _compiled_osc_torques()
         self.env = env
         self._bind()
 
     def _bind(self) -> None:
-        import_robosuite()  # this module imports without robosuite (and numba); binding needs it
-        self._kernel = _compiled_osc_torques()
         env = self.env
         if len(env.robots) != 1:
             raise UnsupportedController(f"fast control drives one arm, got {len(env.robots)} "

@@ -16,7 +16,7 @@ Why the mean by default: robosuite's per-step reward is in [0, 1], so a call's m
 a call earns the same for the same states whether it took 5 control steps or 50. The sum pays a
 call by its length: an agent is paid for slow calls near a rewarding state, a success that ends
 the episode forfeits up to 60 × the best step for every call left, and the bootstrapped values
-reach ~(mean call reward)/(1 − γ), 50-150 at γ 0.99 (measured: ``docs/results.md`` §9).
+reach ~(a call's summed reward)/(1 − γ), ~100 at γ 0.99 (measured: ``docs/results.md`` §9).
 
 On an early success the task env adds :meth:`PrimitiveWorld.early_end_bonus`: the best a call
 could have paid (1 × the weight with the mean; the longest call's step limit × the weight with
@@ -88,8 +88,9 @@ class PrimitiveWorld:
             raise ValueError(f"call_reward must be one of {list(CALL_REWARDS)}, got "
                              f"{call_reward!r}")
         # The control steps are never truncated: the episode is counted here, in calls.
+        # The bonus is this world's (per call left); the inner world's would count control steps.
         self.inner = RobosuiteVec(num_envs, render_mode, episode_length=np.iinfo(np.int64).max,
-                                  **world)
+                                  success_bonus=False, **world)
         self.config = primitive_config or prim.PrimitiveConfig()
         self.num_envs = num_envs
         self.render_mode = render_mode
