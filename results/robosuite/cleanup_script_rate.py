@@ -3,7 +3,7 @@ seeds 0-29 (docs/robosuite.md): up to three pushes of the jello box towards its 
 8 cm behind its centre at height Z, then grasp the spam can, reach over the bin, open.
 
     .venv/bin/python results/robosuite/cleanup_script_rate.py 0.80        # 20 of 30 (table top)
-    .venv/bin/python results/robosuite/cleanup_script_rate.py 0.815       # 13 of 30 (box centre height)
+    .venv/bin/python results/robosuite/cleanup_script_rate.py 0.815   # 13 of 30 (box height)
     PUSHMAX=100 .venv/bin/python results/robosuite/cleanup_script_rate.py 0.80   # still 20
 """
 
