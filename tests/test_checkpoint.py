@@ -80,6 +80,23 @@ def test_a_checkpoint_from_before_the_discounted_return_resumes(tmp_path):
     # (when the logged mean becomes known again: the logger's own test below)
 
 
+def test_a_checkpoint_from_before_the_early_success_bonus_resumes(tmp_path):
+    import pickle
+
+    full = train(small_config(tmp_path / "full"))
+    train(small_config(tmp_path / "cut"), stop_after=3)
+    path = tmp_path / "cut" / ckpt.CHECKPOINT
+    old = ckpt.load(path)
+    kind, env = pickle.loads(old["env"])
+    assert kind == "object"
+    del env.__dict__["_early_end_bonus"]  # as 4ba8fd6's sweep runs pickled their envs
+    old["env"] = pickle.dumps((kind, env))
+    ckpt.save(path, old)
+    resumed = train(small_config(tmp_path / "cut"), resume=True)
+    assert_same_weights(full.agent.state_dict(), resumed.agent.state_dict())
+    assert rows(tmp_path / "full") == rows(tmp_path / "cut")
+
+
 def test_the_logger_waits_for_known_discounted_returns_after_an_old_checkpoint(tmp_path):
     from lotus.experiments.logger import Logger
     from lotus.rl.ppo import Episode
