@@ -199,8 +199,7 @@ class VecTaskEnv(VectorEnv):
         # An env restored in another process (a checkpoint) gets its ids from this process's
         # interning; the progression table refreshes its own.
         state.setdefault("_ended", [])  # checkpoints from before it existed
-        # Checkpoints from before the early-success bonus (their worlds pay none, or it is read
-        # from the world as __init__ does).
+        # Checkpoints from before the early-success bonus: read it from the world, as __init__.
         state.setdefault("_early_end_bonus", getattr(state["world"], "early_end_bonus", None))
         self.__dict__.update(state)
         self._episode_task[:] = [-1 if f is None else f.id for f in self._episode_formulas]
