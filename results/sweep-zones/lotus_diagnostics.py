@@ -1,0 +1,66 @@
+"""The figures docs/results.md §4 quotes from LOTUS's ZoneEnv logs, printed from progress.csv.
+
+    .venv/bin/python results/sweep-zones/lotus_diagnostics.py
+
+- TLPG's clip fraction over the second half of each LOTUS run (ZoneEnv here, LetterWorld's 1M
+  study of §2), beside 1 − 1/(minibatches per update) from the run's config;
+- the first and last logged ϱ, ‖ψ̂‖ and the range of both gradient norms of LOTUS avoidance s1;
+- training success, the mean of the 5 logged updates up to a frame count, for LOTUS, RGTN and
+  DeepLTL at the frames the section names.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+ZONES = ROOT / "results/sweep-zones/runs"
+LETTERWORLD = ROOT / "results/lotus-onpolicy/study-1m/runs"
+
+
+def column(run: Path, name: str) -> np.ndarray:
+    with open(run / "progress.csv", newline="") as f:
+        return np.array([float(r[name]) for r in csv.DictReader(f)])
+
+
+def minibatches_per_update(run: Path) -> int:
+    cfg = yaml.safe_load((run / "config.yaml").read_text())
+    rows = cfg["ppo"]["num_steps"] * cfg["env"]["num_envs"]
+    return cfg["ppo"]["epochs"] * -(-rows // cfg["ppo"]["batch_size"])
+
+
+def success_before(run: Path, frames: float, window: int = 5) -> float:
+    f, s = column(run, "frames"), column(run, "success_rate")
+    end = int(np.searchsorted(f, frames))
+    return float(s[max(0, end - window):end].mean())
+
+
+def main() -> None:
+    print("TLPG clip fraction, second half of each run: mean / min / max | 1 - 1/minibatches")
+    for run in sorted(ZONES.glob("lotus-*")) + sorted(LETTERWORLD.glob("lotus-*")):
+        c = column(run, "tlpg_clipfrac")
+        c = c[len(c) // 2:]
+        n = minibatches_per_update(run)
+        print(f"  {run.relative_to(ROOT)}: {c.mean():.4f} / {c.min():.5f} / {c.max():.5f} | "
+              f"{1 - 1 / n:.5f} ({n} minibatches)")
+    run = ZONES / "lotus-avoidance-s1"
+    for name in ("task_std_mean", "psi_norm"):
+        v = column(run, name)
+        print(f"{run.name} {name}: first {v[0]:.4g}, last {v[-1]:.4g}")
+    for name in ("grad_norm", "grad_norm_1", "tlpg_grad_norm"):
+        v = column(run, name)
+        print(f"{run.name} {name}: {v.min():.3g} to {v.max():.3g}")
+    print("training success, mean of the 5 logged updates before the frame count")
+    for family, at in (("avoidance", (8e6, 14e6, 20e6)), ("partially_ordered", (12.5e6,))):
+        for encoder in ("lotus", "rgtn", "deepltl"):
+            run = ZONES / f"{encoder}-{family}-s1"
+            cells = ", ".join(f"{m / 1e6:g}M {success_before(run, m):.2f}" for m in at)
+            print(f"  {run.name}: {cells}")
+
+
+if __name__ == "__main__":
+    main()
