@@ -4,7 +4,8 @@
 
 - TLPG's clip fraction over the second half of each LOTUS run (ZoneEnv here, LetterWorld's 1M
   study of §2), beside 1 − 1/(minibatches per update) from the run's config;
-- the first and last logged ϱ, ‖ψ̂‖ and the range of both gradient norms of LOTUS avoidance s1;
+- the first and last logged ϱ, ‖ψ̂‖, the range of both gradient norms, and ‖ψ̂‖ and training
+  success per 2M frames, of each LOTUS seed-1 run;
 - training success, the mean of the 5 logged updates up to a frame count, for LOTUS, RGTN and
   DeepLTL at the frames the section names.
 """
@@ -47,15 +48,19 @@ def main() -> None:
         n = minibatches_per_update(run)
         print(f"  {run.relative_to(ROOT)}: {c.mean():.4f} / {c.min():.5f} / {c.max():.5f} | "
               f"{1 - 1 / n:.5f} ({n} minibatches)")
-    run = ZONES / "lotus-avoidance-s1"
-    for name in ("task_std_mean", "psi_norm"):
-        v = column(run, name)
-        print(f"{run.name} {name}: first {v[0]:.4g}, last {v[-1]:.4g}")
-    for name in ("grad_norm", "grad_norm_1", "tlpg_grad_norm"):
-        v = column(run, name)
-        print(f"{run.name} {name}: {v.min():.3g} to {v.max():.3g}")
+    for run in sorted(ZONES.glob("lotus-*-s1")):
+        for name in ("task_std_mean", "psi_norm"):
+            v = column(run, name)
+            print(f"{run.name} {name}: first {v[0]:.4g}, last {v[-1]:.4g}")
+        for name in ("grad_norm", "grad_norm_1", "tlpg_grad_norm"):
+            v = column(run, name)
+            print(f"{run.name} {name}: {v.min():.3g} to {v.max():.3g}")
+        for name in ("psi_norm", "success_rate"):
+            bins = np.array_split(column(run, name), 11)  # 2M frames a bin
+            print(f"{run.name} {name}, means per 2M frames: "
+                  + " ".join(f"{b.mean():.2f}" for b in bins))
     print("training success, mean of the 5 logged updates before the frame count")
-    for family, at in (("avoidance", (8e6, 14e6, 20e6)), ("partially_ordered", (12.5e6,))):
+    for family, at in (("avoidance", (8e6, 14e6, 20e6)), ("partially_ordered", (12.5e6, 22e6))):
         for encoder in ("lotus", "rgtn", "deepltl"):
             run = ZONES / f"{encoder}-{family}-s1"
             cells = ", ".join(f"{m / 1e6:g}M {success_before(run, m):.2f}" for m in at)
