@@ -388,6 +388,47 @@ def test_auxiliary_reading_at_zero_weight_is_rgtn_bit_for_bit(tmp_path):
     assert apart.updates == rgtn.updates
 
 
+def test_heads_on_mean_plus_noise_see_the_encoders_move_in_an_update(tmp_path):
+    # The rollout stores ψ̂_π − ψ̂; each minibatch's heads then see the current ψ̂ plus that
+    # noise: ψ̂_π itself on the first pass, something else once the encoder has moved.
+    cfg = tiny(tmp_path / "m", "lotus", representation={"heads_input": "mean_plus_noise"})
+    seen: list[tuple[torch.Tensor, torch.Tensor, torch.Tensor]] = []
+
+    def check_rollout(ppo, batch):
+        extras = batch["extras"]
+        with torch.no_grad():
+            acted = ppo.agent.embed_tasks(ppo.buffer.tasks.reshape(-1))
+        torch.testing.assert_close(extras["psi_noise"], extras["psi_pi"] - acted)
+
+    def record(agent, mb, out):
+        with torch.no_grad():
+            seen.append((agent.update_embedding(out.task_embedding, mb.extras),
+                         out.task_embedding + mb.extras["psi_noise"], mb.extras["psi_pi"]))
+        return {}
+
+    _, ppo = lotus_ppo(cfg, batch_hooks=[check_rollout], extra_losses=[record])
+    ppo.collect()
+    ppo.update()
+    fed, expected, stored = seen[0]
+    torch.testing.assert_close(fed, stored)
+    for fed, expected, _ in seen:
+        torch.testing.assert_close(fed, expected)
+    fed, _, stored = seen[-1]
+    assert (fed - stored).abs().max() > 1e-4  # the encoder moved, and the heads see it
+
+    # The default ("sample") stores no noise and feeds the stored sample throughout.
+    default = tiny(tmp_path / "d", "lotus")
+    stored_only: list[bool] = []
+    _, ppo = lotus_ppo(default, batch_hooks=[
+        lambda _ppo, batch: stored_only.append("psi_noise" not in batch["extras"])],
+        extra_losses=[lambda agent, mb, out: seen.append((agent.update_embedding(
+            out.task_embedding, mb.extras).detach(), None, mb.extras["psi_pi"])) or {}])
+    ppo.collect()
+    ppo.update()
+    assert stored_only == [True]
+    torch.testing.assert_close(seen[-1][0], seen[-1][2])
+
+
 def test_bisimulation_alone_is_a_runnable_variant(tmp_path):
     run = train(tiny(tmp_path / "b", "bisim"))
     rcfg = run.agent.representation.config

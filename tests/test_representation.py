@@ -536,6 +536,30 @@ def test_embed_for_policy_value_is_the_stored_sample():
     assert not torch.equal(rep.eval_embedding(mean, gen()), mean)
 
 
+def test_mean_plus_noise_moves_with_the_encoder_where_the_stored_sample_does_not():
+    # Rollout: ψ̂ = (1, 2), ψ̂_π = (1.5, 1), so the noise is (0.5, −1). By the update the
+    # encoder has moved ψ̂ to (2, 2): "sample" still feeds (1.5, 1), "mean_plus_noise"
+    # feeds (2.5, 1). Both pass d/dψ̂ = I to the encoder under the rl routing.
+    psi = torch.tensor([[1.5, 1.0]])
+    noise = psi - torch.tensor([[1.0, 2.0]])
+    moved = torch.tensor([[2.0, 2.0]], requires_grad=True)
+    expected = {"sample": [[1.5, 1.0]], "mean_plus_noise": [[2.5, 1.0]]}
+    for heads_input, value in expected.items():
+        rep = TaskRepresentation(2, A, True, RepresentationConfig(encoder_grad="all",
+                                                                  heads_input=heads_input))
+        out = rep.embed_for_policy(moved, psi, noise)
+        assert out.tolist() == value
+        (grad,) = torch.autograd.grad((out * torch.tensor([[3.0, -1.0]])).sum(), moved)
+        assert grad.tolist() == [[3.0, -1.0]]
+        detached = TaskRepresentation(2, A, True, RepresentationConfig(
+            encoder_grad="tlpg+bisim", heads_input=heads_input))
+        out = detached.embed_for_policy(moved, psi, noise)
+        assert out.tolist() == value and not out.requires_grad
+    # Without stored noise (an algorithm that redraws around the current ψ̂) it is the sample.
+    rep = TaskRepresentation(2, A, True, RepresentationConfig(heads_input="mean_plus_noise"))
+    assert rep.embed_for_policy(moved, psi).tolist() == [[1.5, 1.0]]
+
+
 def test_routing_with_rgtn_encoder():
     from lotus import encoders
     from lotus.ltl import parse

@@ -121,7 +121,8 @@ class LotusAddon:
       with its log-probability (``psi_pi``, ``psi_logp``: the clipped TLPG update's denominator;
       ``psi_draw`` marks the rows of a new draw under task-level sampling).
     - Updates feed the stored ψ̂_π to the heads (detached unless the routing has ``rl``; the mean
-      under ``heads_input=mean``). Outside training the heads see the mean ψ̂ (a sample with
+      under ``heads_input=mean``; under ``mean_plus_noise`` the current ψ̂ plus the stored noise
+      ``psi_noise``). Outside training the heads see the mean ψ̂ (a sample with
       ``sample_at_eval``, from torch's global RNG, which evaluation seeds); in training mode
       ``eval_embedding`` (value bootstraps) is the mean.
     - Two CPU generators seeded from the run's seed: ``rollout`` (ψ̂_π samples) and ``loss``
@@ -189,7 +190,8 @@ class LotusAddon:
         rep = self.module
         psi, logp = rep.sample(mean, self.rollout_gen)
         if self.config.sample_every == "step":
-            return rep.embed_for_policy(mean, psi), {"psi_pi": psi, "psi_logp": logp}
+            return rep.embed_for_policy(mean, psi), self._with_noise(
+                {"psi_pi": psi, "psi_logp": logp}, mean)
         ids = np.asarray(task_ids, dtype=np.int64)
         if self._held_psi is None or len(self._held_psi) != len(ids):
             new = np.ones(len(ids), dtype=bool)
@@ -204,11 +206,18 @@ class LotusAddon:
         for i in np.flatnonzero(new).tolist():  # held alive, so an id keeps naming its formula
             self._held_formulas[i] = formula_by_id(int(ids[i]))
         draw = torch.as_tensor(new, dtype=psi.dtype, device=psi.device)
-        return rep.embed_for_policy(mean, self._held_psi), {
-            "psi_pi": self._held_psi, "psi_logp": self._held_logp, "psi_draw": draw}
+        return rep.embed_for_policy(mean, self._held_psi), self._with_noise({
+            "psi_pi": self._held_psi, "psi_logp": self._held_logp, "psi_draw": draw}, mean)
+
+    def _with_noise(self, extras: dict[str, Tensor], mean: Tensor) -> dict[str, Tensor]:
+        """``extras`` plus ``psi_noise`` = ψ̂_π − ψ̂ (what the heads acted on, less this step's
+        mean) where the update feeds the heads ``mean_plus_noise``; stored only then."""
+        if self.config.heads_input == "mean_plus_noise":
+            extras["psi_noise"] = extras["psi_pi"] - mean
+        return extras
 
     def update_embedding(self, mean: Tensor, extras: dict[str, Tensor]) -> Tensor:
-        return self.module.embed_for_policy(mean, extras.get("psi_pi"))
+        return self.module.embed_for_policy(mean, extras.get("psi_pi"), extras.get("psi_noise"))
 
     def resample(self, mean: Tensor) -> tuple[Tensor, Tensor]:
         """``(psi_pi, psi_logp)``, a fresh draw from N(ψ̂, ϱ) for an update (detached), from

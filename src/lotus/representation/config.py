@@ -13,7 +13,10 @@ study (results/lotus-onpolicy):
   which ran away on negative rewards); the dual clip caps the negative-signal rows at 3|A|.
 - ``tlpg_signal="advantage"``: the critic's GAE advantage (``reward`` is eq. 3's r̃).
 - ``sample_every="step"``: a fresh ψ̂_π per env step; ``segment`` holds one per task segment.
-- ``heads_input="sample"``: the heads act on ψ̂_π (TLPG needs its samples to be acted on).
+- ``heads_input="sample"``: the heads act on ψ̂_π (TLPG needs its samples to be acted on); in an
+  update they see the stored ψ̂_π itself, so PPO's ratio does not see the encoder's move of ψ̂.
+  ``"mean_plus_noise"``: the same in rollouts, and in updates ψ̂ under the current weights plus
+  the row's rollout noise (ψ̂_π − ψ̂ then), as RGTN's heads see the current ψ̂. ``"mean"``: ψ̂.
 - ``clip_groups="apart"``: heads clipped apart from the encoder and ϱ; ``joint`` is RGTN's.
 - ``encoder_lr_scale=1.0``: the encoder's and ϱ's learning rate relative to the RL algorithm's.
 - ``tlpg_weight=0.1``: the TLPG gradient on the mean is r̃·ε/ϱ per dimension, i.e. ~10× r̃ at
@@ -68,7 +71,7 @@ BISIM_LATENTS = ("sample", "mean")
 MEAN_SQUASHES = ("none", "tanh")
 TLPG_UPDATES = ("clipped", "reinforce")
 SAMPLE_EVERY = ("step", "segment")
-HEADS_INPUTS = ("sample", "mean")
+HEADS_INPUTS = ("sample", "mean_plus_noise", "mean")
 CLIP_GROUPINGS = ("apart", "joint")
 
 
@@ -83,7 +86,7 @@ class RepresentationConfig:
     tlpg_clip: float = 0.2
     tlpg_dual_clip: float = 3.0  # 0: off
     sample_every: str = "step"  # step | segment
-    heads_input: str = "sample"  # sample | mean
+    heads_input: str = "sample"  # sample | mean_plus_noise | mean
     clip_groups: str = "apart"  # apart | joint
     encoder_lr_scale: float = 1.0
     init_std: float = 0.1

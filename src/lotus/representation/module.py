@@ -87,16 +87,23 @@ class TaskRepresentation(nn.Module):
             return self.policy.sample(mean, generator)[0]
         return self.policy.mode(mean).detach()
 
-    def embed_for_policy(self, mean: Tensor, psi_pi: Tensor | None = None) -> Tensor:
+    def embed_for_policy(self, mean: Tensor, psi_pi: Tensor | None = None,
+                         noise: Tensor | None = None) -> Tensor:
         """What the RL heads see: the stored sample ``psi_pi`` (the mean if none is given, or
-        when ``heads_input="mean"``).
+        when ``heads_input="mean"``); under ``heads_input="mean_plus_noise"`` with the rollout's
+        ``noise`` (ψ̂_π − ψ̂ when ψ̂_π was drawn), ``mean + noise``.
 
-        Detached unless the routing includes ``rl``. With ``rl`` the value is still exactly
-        ``psi_pi`` (so PPO's ratio is 1 on its first pass), and the gradient reaches the encoder
-        as through ψ̂_π = ψ̂ + fixed noise: d ψ̂_π / d ψ̂ = I.
+        Detached unless the routing includes ``rl``; with ``rl`` the gradient reaches the
+        encoder as through ψ̂_π = ψ̂ + fixed noise: d ψ̂_π / d ψ̂ = I. Under ``"sample"`` the
+        value stays the stored ψ̂_π however far the encoder has moved ψ̂ since the rollout, so
+        PPO's ratio sees only the heads' change; under ``"mean_plus_noise"`` the value moves
+        with ψ̂, as an RGTN agent's does. On the first pass of an update both are ``psi_pi``.
         """
         if psi_pi is None or self.config.heads_input == "mean":
             return mean if "rl" in self.routes else mean.detach()
+        if self.config.heads_input == "mean_plus_noise" and noise is not None:
+            seen = mean + noise.detach()
+            return seen if "rl" in self.routes else seen.detach()
         if "rl" in self.routes:
             return psi_pi.detach() + (mean - mean.detach())
         return psi_pi.detach()
