@@ -16,30 +16,19 @@ from pathlib import Path
 
 import numpy as np
 import torch
-
-from lotus.experiments import checkpoint as ckpt
-from lotus.experiments.config import Config
-from lotus.experiments.factories import agent_spec, build_agent, make_env, seed_everything
-from lotus.experiments.train import restore
-from lotus.rl.ppo import PPO
+from probe import probe_ppo
 
 
 def rollout_norms(run: Path) -> tuple[int, float, float, int]:
     """(frames trained, mean ‖ψ̂‖ over rows, over distinct formulas, distinct formulas)."""
-    state = ckpt.load(run / ckpt.CHECKPOINT)
-    cfg = Config.from_dict(state["config"])
-    seed_everything(cfg.seed)
-    env = make_env(cfg)
-    ppo = PPO(build_agent(cfg, agent_spec(env), torch.device("cpu")), env, cfg.ppo, seed=cfg.seed)
-    restore(ppo, state)
-    ppo.reset(seed=cfg.seed + 1000)
+    ppo, _, frames = probe_ppo(run, need_addon=False)
     ppo.collect()
     tasks = ppo.buffer.tasks.reshape(-1)
     distinct = np.unique(tasks)
     with torch.no_grad():
         rows = ppo.agent.embed_tasks(tasks).norm(dim=-1)
         formulas = ppo.agent.embed_tasks(distinct).norm(dim=-1)
-    return int(state["global_step"]), float(rows.mean()), float(formulas.mean()), len(distinct)
+    return frames, float(rows.mean()), float(formulas.mean()), len(distinct)
 
 
 def main() -> None:

@@ -27,11 +27,8 @@ import argparse
 from pathlib import Path
 
 import torch
+from probe import probe_ppo
 
-from lotus.experiments import checkpoint as ckpt
-from lotus.experiments.config import Config
-from lotus.experiments.factories import agent_spec, build_agent, make_env, seed_everything
-from lotus.experiments.train import restore
 from lotus.rl.ppo import PPO
 
 CHUNK = 4096
@@ -39,10 +36,6 @@ CHUNK = 4096
 
 def measure(run: Path, untrained: bool) -> tuple[int, float, dict[str, tuple[float, float]]]:
     """(frames trained, PPO's clip, {feed: (approx KL, clip fraction)})."""
-    state = ckpt.load(run / ckpt.CHECKPOINT)
-    cfg = Config.from_dict(state["config"])
-    seed_everything(cfg.seed)
-    env = make_env(cfg)
     kept: dict[str, torch.Tensor] = {}
 
     def keep(ppo: PPO, batch: dict) -> None:
@@ -51,14 +44,7 @@ def measure(run: Path, untrained: bool) -> tuple[int, float, dict[str, tuple[flo
         kept.update({k: batch[k] for k in ("obs", "actions", "log_probs")})
         kept["psi_pi"] = batch["extras"]["psi_pi"]
 
-    ppo = PPO(build_agent(cfg, agent_spec(env), torch.device("cpu")), env, cfg.ppo,
-              seed=cfg.seed, batch_hooks=[keep])
-    assert ppo.agent.addon is not None, f"{run}: not a LOTUS run (no representation add-on)"
-    frames = 0
-    if not untrained:
-        restore(ppo, state)
-        frames = int(state["global_step"])
-    ppo.reset(seed=cfg.seed + 1000)
+    ppo, cfg, frames = probe_ppo(run, untrained, batch_hooks=[keep])
     ppo.collect()
     ppo.update()
 

@@ -30,11 +30,8 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from probe import probe_ppo
 
-from lotus.experiments import checkpoint as ckpt
-from lotus.experiments.config import Config
-from lotus.experiments.factories import agent_spec, build_agent, make_env, seed_everything
-from lotus.experiments.train import restore
 from lotus.rl.ppo import PPO
 
 REPORTED = (1, 2, 3, 4, 8, 32, 33, 160, 320)  # minibatch numbers printed (1 = the first)
@@ -43,12 +40,6 @@ REPORTED = (1, 2, 3, 4, 8, 32, 33, 160, 320)  # minibatch numbers printed (1 = t
 def trust_region(run: Path, untrained: bool, changes: dict[str, float]
                  ) -> tuple[int, int, list[dict[str, float]]]:
     """(frames trained, minibatches per update, one row of statistics per minibatch)."""
-    state = ckpt.load(run / ckpt.CHECKPOINT)
-    settings = dict(state["config"])
-    settings["representation"] = {**settings["representation"], **changes}
-    cfg = Config.from_dict(settings)
-    seed_everything(cfg.seed)
-    env = make_env(cfg)
     kept: dict[str, torch.Tensor] = {}
     rows: list[dict[str, float]] = []
 
@@ -74,14 +65,8 @@ def trust_region(run: Path, untrained: bool, changes: dict[str, float]
                          "small_ratio": float((ratio < 1e-3).float().mean())})
         return {}
 
-    ppo = PPO(build_agent(cfg, agent_spec(env), torch.device("cpu")), env, cfg.ppo,
-              seed=cfg.seed, extra_losses=[measure], batch_hooks=[keep_rollout_means])
-    assert ppo.agent.addon is not None, f"{run}: not a LOTUS run (no representation add-on)"
-    frames = 0
-    if not untrained:
-        restore(ppo, state)
-        frames = int(state["global_step"])
-    ppo.reset(seed=cfg.seed + 1000)
+    ppo, _, frames = probe_ppo(run, untrained, changes, extra_losses=[measure],
+                               batch_hooks=[keep_rollout_means])
     ppo.collect()
     ppo.update()
     return frames, len(rows), rows
