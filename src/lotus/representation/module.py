@@ -91,7 +91,7 @@ class TaskRepresentation(nn.Module):
                          noise: Tensor | None = None) -> Tensor:
         """What the RL heads see: the stored sample ``psi_pi`` (the mean if none is given, or
         when ``heads_input="mean"``); under ``heads_input="mean_plus_noise"`` with the rollout's
-        ``noise`` (ψ̂_π − ψ̂ when ψ̂_π was drawn), ``mean + noise``.
+        ``noise`` (ψ̂_π − ψ̂ at the rollout step), ``mean + noise``.
 
         Detached unless the routing includes ``rl``; with ``rl`` the gradient reaches the
         encoder as through ψ̂_π = ψ̂ + fixed noise: d ψ̂_π / d ψ̂ = I. Under ``"sample"`` the
