@@ -100,13 +100,12 @@ class TaskRepresentation(nn.Module):
         with ψ̂, as an RGTN agent's does. On the first pass of an update both are ``psi_pi``.
         """
         if psi_pi is None or self.config.heads_input == "mean":
-            return mean if "rl" in self.routes else mean.detach()
-        if self.config.heads_input == "mean_plus_noise" and noise is not None:
+            seen = mean
+        elif self.config.heads_input == "mean_plus_noise" and noise is not None:
             seen = mean + noise.detach()
-            return seen if "rl" in self.routes else seen.detach()
-        if "rl" in self.routes:
-            return psi_pi.detach() + (mean - mean.detach())
-        return psi_pi.detach()
+        else:
+            seen = psi_pi.detach() + (mean - mean.detach())
+        return seen if "rl" in self.routes else seen.detach()
 
     # ------------------------------------------------------------------ learning
 
