@@ -5,14 +5,17 @@
 - TLPG's clip fraction over the second half of each LOTUS run (ZoneEnv here, LetterWorld's 1M
   study of §2), beside 1 − 1/(minibatches per update) from the run's config;
 - the first and last logged ϱ, ‖ψ̂‖, the range of both gradient norms, and ‖ψ̂‖ and training
-  success per 2M frames, of each LOTUS seed-1 run;
-- training success, the mean of the 5 logged updates up to a frame count, for LOTUS, RGTN and
-  DeepLTL at the frames the section names.
+  success per 2M frames, of each finished LOTUS ZoneEnv run;
+- training success, the mean of the 5 logged updates up to a frame count, for each finished
+  LOTUS, RGTN and DeepLTL ZoneEnv run at the frames the section names.
+
+Runs still training are left out (their run.json does not say done).
 """
 
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
@@ -40,15 +43,20 @@ def success_before(run: Path, frames: float, window: int = 5) -> float:
     return float(s[max(0, end - window):end].mean())
 
 
+def finished(pattern: str) -> list[Path]:
+    runs = sorted(ZONES.glob(pattern))
+    return [r for r in runs if json.loads((r / "run.json").read_text())["status"] == "done"]
+
+
 def main() -> None:
     print("TLPG clip fraction, second half of each run: mean / min / max | 1 - 1/minibatches")
-    for run in sorted(ZONES.glob("lotus-*")) + sorted(LETTERWORLD.glob("lotus-*")):
+    for run in finished("lotus-*") + sorted(LETTERWORLD.glob("lotus-*")):
         c = column(run, "tlpg_clipfrac")
         c = c[len(c) // 2:]
         n = minibatches_per_update(run)
         print(f"  {run.relative_to(ROOT)}: {c.mean():.4f} / {c.min():.5f} / {c.max():.5f} | "
               f"{1 - 1 / n:.5f} ({n} minibatches)")
-    for run in sorted(ZONES.glob("lotus-*-s1")):
+    for run in finished("lotus-*"):
         for name in ("task_std_mean", "psi_norm"):
             v = column(run, name)
             print(f"{run.name} {name}: first {v[0]:.4g}, last {v[-1]:.4g}")
@@ -61,8 +69,7 @@ def main() -> None:
                   + " ".join(f"{b.mean():.2f}" for b in bins))
     print("training success, mean of the 5 logged updates before the frame count")
     for family, at in (("avoidance", (8e6, 14e6, 20e6)), ("partially_ordered", (12.5e6, 22e6))):
-        for encoder in ("lotus", "rgtn", "deepltl"):
-            run = ZONES / f"{encoder}-{family}-s1"
+        for run in [r for e in ("lotus", "rgtn", "deepltl") for r in finished(f"{e}-{family}-s*")]:
             cells = ", ".join(f"{m / 1e6:g}M {success_before(run, m):.2f}" for m in at)
             print(f"  {run.name}: {cells}")
 
