@@ -5,7 +5,7 @@ its finished seeds with every seed's value in brackets (seed 1; seed 2; ...), an
 
 Reads each finished run's run.json (100 evaluation episodes a split, so the mean over seeds is
 also the pooled mean of zones-table3-report/generalisation.md); runs still training are left
-out, and a row says how many seeds it has.
+out, and a row says how many seeds it has. Bold: the best mean of a column.
 """
 
 from __future__ import annotations
@@ -36,21 +36,22 @@ def finished_evals(method: str, family: str) -> list[dict]:
 
 def main() -> None:
     for family in ("avoidance", "partially_ordered"):
-        print(f"| {family} | i.i.d. | Depth↑ | Conjuncts↑ | seeds "
+        print(f"| {family.replace('_', '-')} | i.i.d. | Depth↑ | Conjuncts↑ | seeds "
               "| paper i.i.d. / Depth↑ / Conjuncts↑ |")
         print("|---|---|---|---|---|---|")
+        values = {m: [[e[s]["return"]["mean"] for e in finished_evals(m, family)] for s in SPLITS]
+                  for m in METHODS}
+        best = [max(sum(v[k]) / len(v[k]) for v in values.values()) for k in range(len(SPLITS))]
         for method, name in METHODS.items():
-            evals = finished_evals(method, family)
             cells = []
-            for split in SPLITS:
-                values = [e[split]["return"]["mean"] for e in evals]
-                mean = sum(values) / len(values)
-                cells.append(f"{number(mean)} ({'; '.join(map(number, values))})")
+            for k, seeds in enumerate(values[method]):
+                mean = sum(seeds) / len(seeds)
+                shown = f"**{number(mean)}**" if mean == best[k] else number(mean)
+                cells.append(f"{shown} ({'; '.join(map(number, seeds))})")
             paper = " / ".join(f"{paper_cell('zones', family, method, split)[0]:.3f}"
                                for split in SPLITS).replace("-", "−")
-            print(f"| {name} | {' | '.join(cells)} | {len(evals)} | {paper} |")
+            print(f"| {name} | {' | '.join(cells)} | {len(values[method][0])} | {paper} |")
         print()
-
 
 if __name__ == "__main__":
     main()
