@@ -48,7 +48,9 @@ study (results/lotus-onpolicy):
   dimension. Nothing else bounds ψ̂ under TLPG: its gradient on the mean is r̃·ε/ϱ, a random walk
   wherever r̃ ≠ 0 is frequent (avoidance tasks: every violation is −1), and the batch-scaled
   bisimulation loss is blind to scale. Measured on LetterWorld avoidance: mean |ψ̂|₁ 21 (RGTN)
-  vs 135-187 (LOTUS) at 151k frames and 2,637 at 1M (docs/results.md §2).
+  vs 135-187 (LOTUS) at 151k frames and 2,637 at 1M (docs/results.md §2). Under the ``lotus``
+  default the RL gradient through heads fed ψ̂_π pushes ψ̂ out as well, with TLPG off too, and
+  not with the heads on ψ̂ (ZoneEnv, docs/results.md §4, "What makes ‖ψ̂‖ grow").
 """
 
 from __future__ import annotations
