@@ -49,8 +49,9 @@ study (results/lotus-onpolicy):
   wherever r̃ ≠ 0 is frequent (avoidance tasks: every violation is −1), and the batch-scaled
   bisimulation loss is blind to scale. Measured on LetterWorld avoidance: mean |ψ̂|₁ 21 (RGTN)
   vs 135-187 (LOTUS) at 151k frames and 2,637 at 1M (docs/results.md §2). Under the ``lotus``
-  default the RL gradient through heads fed ψ̂_π pushes ψ̂ out as well, with TLPG off too, and
-  not with the heads on ψ̂ (ZoneEnv, docs/results.md §4, "What makes ‖ψ̂‖ grow").
+  default ψ̂ grows as well with TLPG off, from the RL gradient through heads fed the stored ψ̂_π,
+  and shrinks under ``heads_input=mean_plus_noise`` or ``mean`` (ZoneEnv, docs/results.md §4,
+  "What makes ‖ψ̂‖ grow").
 """
 
 from __future__ import annotations
