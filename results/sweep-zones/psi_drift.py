@@ -27,20 +27,18 @@ from probe import probe_ppo
 DEFAULT_ARMS = ("", "tlpg_weight=0", "bisim_weight=0", "tlpg_weight=0,bisim_weight=0")
 
 
-def parse_arm(text: str) -> dict[str, float | str]:
-    changes: dict[str, float | str] = {}
+def parse_arm(text: str) -> dict[str, str]:
+    """``K=V[,K=V]`` as strings: the run's Config coerces and checks each value for its field."""
+    changes: dict[str, str] = {}
     for item in filter(None, text.split(",")):
         key, sep, value = item.partition("=")
         if not sep:
             raise SystemExit(f"--arm: expected KEY=VALUE, got {item!r}")
-        try:
-            changes[key.strip()] = float(value)
-        except ValueError:
-            changes[key.strip()] = value.strip()  # a choice, e.g. heads_input=mean
+        changes[key.strip()] = value.strip()
     return changes
 
 
-def drift(run: Path, changes: dict[str, float | str], updates: int) -> tuple[int, int, list[float]]:
+def drift(run: Path, changes: dict[str, str], updates: int) -> tuple[int, int, list[float]]:
     """(frames trained, formulas in the probe set, mean ‖ψ̂‖ before and after each update)."""
     ppo, _, frames = probe_ppo(run, changes=changes, need_addon=False)
     norms: list[float] = []

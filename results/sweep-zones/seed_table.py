@@ -13,12 +13,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from lotus.experiments.report.paper import paper_cell
+from lotus.experiments.report.collect import LABELS
+from lotus.experiments.report.paper import SPLITS, paper_cell
 
 RUNS = Path(__file__).resolve().parent / "runs"
-METHODS = {"none": "No LTL", "rgcn": "R-GCN", "deepltl": "DeepLTL", "rgtn": "RGTN",
-           "lotus": "LOTUS"}
-SPLITS = ("iid", "depth", "conjuncts")
+METHODS = ("none", "rgcn", "deepltl", "rgtn", "lotus")  # the sweep's, in the paper's order
 
 
 def number(x: float) -> str:
@@ -42,7 +41,7 @@ def main() -> None:
         values = {m: [[e[s]["return"]["mean"] for e in finished_evals(m, family)] for s in SPLITS]
                   for m in METHODS}
         best = [max(sum(v[k]) / len(v[k]) for v in values.values()) for k in range(len(SPLITS))]
-        for method, name in METHODS.items():
+        for method in METHODS:
             cells = []
             for k, seeds in enumerate(values[method]):
                 mean = sum(seeds) / len(seeds)
@@ -50,8 +49,10 @@ def main() -> None:
                 cells.append(f"{shown} ({'; '.join(map(number, seeds))})")
             paper = " / ".join(f"{paper_cell('zones', family, method, split)[0]:.3f}"
                                for split in SPLITS).replace("-", "−")
-            print(f"| {name} | {' | '.join(cells)} | {len(values[method][0])} | {paper} |")
+            count = len(values[method][0])
+            print(f"| {LABELS[method]} | {' | '.join(cells)} | {count} | {paper} |")
         print()
+
 
 if __name__ == "__main__":
     main()
