@@ -3,20 +3,20 @@ its finished seeds with every seed's value in brackets (seed 1; seed 2; ...), an
 
     .venv/bin/python results/sweep-zones/seed_table.py
 
-Reads each finished run's run.json (100 evaluation episodes a split, so the mean over seeds is
-also the pooled mean of zones-table3-report/generalisation.md); runs still training are left
-out, and a row says how many seeds it has. Bold: the best mean of a column.
+Reads the runs the report counts as finished (``load_sweeps``: done at the sweep's frames),
+from each run.json's evaluation (100 episodes a split, so the mean over seeds is also the pooled
+mean of zones-table3-report/generalisation.md); a row says how many seeds it has. Bold: the best
+mean of a column.
 """
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-from lotus.experiments.report.collect import LABELS
+from lotus.experiments.report.collect import LABELS, RunData, load_sweeps
 from lotus.experiments.report.paper import SPLITS, paper_cell
 
-RUNS = Path(__file__).resolve().parent / "runs"
+SWEEP = Path(__file__).resolve().parent
 METHODS = ("none", "rgcn", "deepltl", "rgtn", "lotus")  # the sweep's, in the paper's order
 
 
@@ -24,21 +24,19 @@ def number(x: float) -> str:
     return f"{x:.2f}".replace("-", "−")
 
 
-def finished_evals(method: str, family: str) -> list[dict]:
-    evals = []
-    for seed in (1, 2, 3):
-        path = RUNS / f"{method}-{family}-s{seed}" / "run.json"
-        if path.exists() and (record := json.loads(path.read_text()))["status"] == "done":
-            evals.append(record["eval"])
-    return evals
+def evals_by_seed(runs: list[RunData], method: str) -> list[dict]:
+    """The run.json evaluations of ``method``'s finished runs, in seed order."""
+    return [r.record["eval"] for r in sorted(runs, key=lambda r: r.seed) if r.method == method]
 
 
 def main() -> None:
+    sweep = load_sweeps([SWEEP])
     for family in ("avoidance", "partially_ordered"):
+        runs = sweep.select("zones", family)
         print(f"| {family.replace('_', '-')} | i.i.d. | Depth↑ | Conjuncts↑ | seeds "
               "| paper i.i.d. / Depth↑ / Conjuncts↑ |")
         print("|---|---|---|---|---|---|")
-        values = {m: [[e[s]["return"]["mean"] for e in finished_evals(m, family)] for s in SPLITS]
+        values = {m: [[e[s]["return"]["mean"] for e in evals_by_seed(runs, m)] for s in SPLITS]
                   for m in METHODS}
         best = [max(sum(v[k]) / len(v[k]) for v in values.values()) for k in range(len(SPLITS))]
         for method in METHODS:
