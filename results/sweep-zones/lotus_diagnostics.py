@@ -9,17 +9,19 @@
 - training success, the mean of the 5 logged updates up to a frame count, for each finished
   LOTUS, RGTN and DeepLTL ZoneEnv run at the frames the section names.
 
-Runs still training are left out (their run.json does not say done).
+Runs still training are left out (the report's `load_sweeps` decides which are finished).
 """
 
 from __future__ import annotations
 
 import csv
-import json
+from fnmatch import fnmatchcase
 from pathlib import Path
 
 import numpy as np
 import yaml
+
+from lotus.experiments.report.collect import load_sweeps
 
 ROOT = Path(__file__).resolve().parents[2]
 ZONES = ROOT / "results/sweep-zones/runs"
@@ -43,20 +45,21 @@ def success_before(run: Path, frames: float, window: int = 5) -> float:
     return float(s[max(0, end - window):end].mean())
 
 
-def finished(pattern: str) -> list[Path]:
-    runs = sorted(ZONES.glob(pattern))
-    return [r for r in runs if json.loads((r / "run.json").read_text())["status"] == "done"]
+def finished(done: list[Path], pattern: str) -> list[Path]:
+    return [run for run in done if fnmatchcase(run.name, pattern)]
 
 
 def main() -> None:
+    # The ZoneEnv runs the report counts as finished (done at the sweep's frames), by name.
+    done = sorted(run.run_dir for run in load_sweeps([ZONES.parent]).runs)
     print("TLPG clip fraction, second half of each run: mean / min / max | 1 - 1/minibatches")
-    for run in finished("lotus-*") + sorted(LETTERWORLD.glob("lotus-*")):
+    for run in finished(done, "lotus-*") + sorted(LETTERWORLD.glob("lotus-*")):
         c = column(run, "tlpg_clipfrac")
         c = c[len(c) // 2:]
         n = minibatches_per_update(run)
         print(f"  {run.relative_to(ROOT)}: {c.mean():.4f} / {c.min():.5f} / {c.max():.5f} | "
               f"{1 - 1 / n:.5f} ({n} minibatches)")
-    for run in finished("lotus-*"):
+    for run in finished(done, "lotus-*"):
         for name in ("task_std_mean", "psi_norm"):
             v = column(run, name)
             print(f"{run.name} {name}: first {v[0]:.4g}, last {v[-1]:.4g}")
@@ -69,7 +72,8 @@ def main() -> None:
                   + " ".join(f"{b.mean():.2f}" for b in bins))
     print("training success, mean of the 5 logged updates before the frame count")
     for family, at in (("avoidance", (8e6, 14e6, 20e6)), ("partially_ordered", (12.5e6, 22e6))):
-        for run in [r for e in ("lotus", "rgtn", "deepltl") for r in finished(f"{e}-{family}-s*")]:
+        runs = [r for e in ("lotus", "rgtn", "deepltl") for r in finished(done, f"{e}-{family}-s*")]
+        for run in runs:
             cells = ", ".join(f"{m / 1e6:g}M {success_before(run, m):.2f}" for m in at)
             print(f"  {run.name}: {cells}")
 
