@@ -25,8 +25,9 @@ def _train_parser() -> argparse.ArgumentParser:
     p.add_argument("--env", help="environment (default letterworld)")
     p.add_argument("--tasks", help="task sampler name or one formula (default Eventually_1_5_1_4)")
     p.add_argument("--encoder", help="task encoder or agent variant (default rgtn; an encoder of "
-                   "lotus.encoders.available(), or lotus, tlpg, <encoder>+lotus, <encoder>+tlpg: "
-                   "LOTUS's representation add-on, set by representation.* overrides)")
+                   "lotus.encoders.available(), or lotus, tlpg, bisim, lotus_onpolicy, "
+                   "lotus_paper, <encoder>+<one of those>: LOTUS's representation add-on, "
+                   "set by representation.* overrides)")
     p.add_argument("--algo", help="RL algorithm: ppo (default) or sac (continuous actions: "
                    "zones); its settings are the ppo.* or sac.* keys")
     p.add_argument("--frames", help="environment frames to train for (e.g. 2e6)")

@@ -8,10 +8,11 @@ One progression is filled in for every label that must progress alike (a label *
 
 * labels with the same restriction to the formula's propositions (progression reads no other);
 * in a world whose labels hold at most one proposition (LetterWorld), every label outside the
-  formula's ``support`` (:func:`lotus.ltl.facts.support`) joins the empty label: for
-  ``F (a & F b) & F c`` only ``a`` and ``c`` can change the task, so visiting ``b`` or any other
-  letter costs nothing once the empty label has been seen. With fresh random tasks, where every
-  episode brings formulas never seen before, this halves the progressions computed (issue 3).
+  formula's ``support`` (``Formula.support``, computed by :mod:`lotus.ltl.facts`) joins the
+  empty label: for ``F (a & F b) & F c`` only ``a`` and ``c`` can change the task, so visiting
+  ``b`` or any other letter costs nothing once the empty label has been seen. With fresh random
+  tasks, where every episode brings formulas never seen before, this halves the progressions
+  computed (issue 3).
 """
 
 from __future__ import annotations

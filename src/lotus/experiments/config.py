@@ -38,7 +38,8 @@ class EnvConfig:
 @dataclass
 class EncoderConfig:
     # An encoder (lotus.encoders.available()) or an agent variant (lotus.representation.variants():
-    # lotus, tlpg, <encoder>+lotus, <encoder>+tlpg), which adds LOTUS's representation add-on.
+    # lotus, tlpg, bisim, lotus_onpolicy, lotus_paper, <encoder>+<one of those>), which adds
+    # LOTUS's representation add-on.
     name: str = "rgtn"
     options: dict[str, Any] = field(default_factory=dict)  # passed to lotus.encoders.make
 
@@ -56,7 +57,8 @@ class RepresentationSection:
     """Overrides of the LOTUS add-on's settings (``lotus.representation.RepresentationConfig``),
     applied when ``encoder.name`` is a variant with a representation (``lotus``, ``tlpg``,
     ``rgcn+lotus`` ...). ``null`` (the default) keeps the variant's value; ``gamma`` defaults to
-    ``ppo.gamma``. The keys are RepresentationConfig's fields, checked by it."""
+    the algorithm's discount (``ppo.gamma`` or ``sac.gamma``). The keys are
+    RepresentationConfig's fields, checked by it."""
 
     encoder_grad: str | None = None  # rl | tlpg | tlpg+bisim | all
     tlpg_weight: float | None = None
@@ -67,7 +69,7 @@ class RepresentationSection:
     tlpg_clip: float | None = None
     tlpg_dual_clip: float | None = None
     sample_every: str | None = None  # step | segment
-    heads_input: str | None = None  # sample | mean
+    heads_input: str | None = None  # sample | mean_plus_noise | mean
     clip_groups: str | None = None  # apart | joint
     encoder_lr_scale: float | None = None
     init_std: float | None = None
@@ -410,8 +412,8 @@ def resolve_variant(cfg: Config) -> tuple[str, RepresentationConfig | None]:
             key = next(iter(given))
             raise ConfigError(
                 f"config key 'representation.{key}': encoder {cfg.encoder.name!r} has no "
-                "representation add-on (use a variant: lotus, tlpg, <encoder>+lotus, "
-                "<encoder>+tlpg)")
+                "representation add-on (use a variant: lotus, tlpg, bisim, lotus_onpolicy, "
+                "lotus_paper, or <encoder>+<one of those>)")
         return encoder, None
     if cfg.agent.task_grad != "rl":
         raise ConfigError(

@@ -24,7 +24,6 @@ study (results/lotus-onpolicy):
 - ``bisim_weight=0.5``: DBC's ``bisim_coef``.
 - ``dynamics_weight=1.0``: the dynamics model only feeds the bisimulation target, and its
   parameters are its own, so its weight only sets its learning rate.
-- ``tlpg_signal="reward"``: eq. (3) as written.
 - ``init_std=0.1, min_std=0.01, max_std=1.0``: encoder outputs (RGTN's LayerNorm → Linear) are
   O(1) per dimension, so 0.1 is noise that explores without drowning the task.
 - ``gamma=0.99``: DBC's discount for the bisimulation target (must be < 1 for the metric to

@@ -7,5 +7,7 @@ encoder (``lotus cost``).
 - ``curves``: learning curves (Fig. 4).
 - ``embeddings``: the task embedding space (Fig. 9).
 - ``cost``: ``lotus cost``, seconds per update and peak memory (Tables XI-XII).
-- ``cli``: ``lotus report``.
+- ``run_plot``: one run's curves (``lotus plot``).
+
+The ``lotus report`` command itself is ``lotus.cli.report``.
 """
