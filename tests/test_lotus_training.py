@@ -339,7 +339,7 @@ def test_task_level_sampling_holds_a_sample_per_formula_segment(tmp_path):
         return float(addon.representation.losses(RepresentationBatch(
             mean, mb.extras["psi_pi"], mb.actions, mb.rewards, mb.extras["next_mean"],
             mb.ends, advantages=advantages, old_log_prob=mb.extras["psi_logp"],
-            draws=mb.extras["psi_draw"]), torch.Generator().manual_seed(0))["tlpg"])
+            draws=mb.extras["psi_draw"]), torch.Generator().manual_seed(0))["tlpg"].detach())
 
     rows_drawn = mb.extras["psi_draw"].bool()
     base = tlpg(mb.advantages)
