@@ -379,8 +379,10 @@ def validate(cfg: Config) -> Config:
     for key, value in {"ppo.gamma": cfg.ppo.gamma, "ppo.gae_lambda": cfg.ppo.gae_lambda}.items():
         if not 0.0 <= value <= 1.0:
             raise ConfigError(f"config key {key!r}: expected a number in [0, 1], got {value}")
-    if cfg.ppo.lr <= 0:
-        raise ConfigError(f"config key 'ppo.lr': expected a positive number, got {cfg.ppo.lr}")
+    for key, value in {"ppo.lr": cfg.ppo.lr, "ppo.clip_obs": cfg.ppo.clip_obs,
+                       "ppo.clip_reward": cfg.ppo.clip_reward}.items():
+        if value <= 0:
+            raise ConfigError(f"config key {key!r}: expected a positive number, got {value}")
     if cfg.threads < 0:
         raise ConfigError(f"config key 'threads': expected 0 (auto) or more, got {cfg.threads}")
     if not (cfg.device == "cpu" or cfg.device.startswith("cuda")):
@@ -454,7 +456,10 @@ def _check_unused_section(cfg: Config) -> None:
 # ``lotus train --env zones`` trains with ZoneEnv's PPO settings, not LetterWorld's.
 DEXART_PPO: dict[str, Any] = {"num_steps": 250, "batch_size": 500, "epochs": 10, "lr": 3e-4,
                               "gamma": 0.99, "gae_lambda": 0.95, "ent_coef": 0.0,
-                              "clip_vloss": False, "norm_adv": True}
+                              "clip_vloss": False, "norm_adv": True,
+                              # VecNormalize's observation and reward normalisation: returns
+                              # span 0-300 with the early-success bonus (docs/dexart.md).
+                              "norm_obs": True, "norm_reward": True}
 ENV_PRESETS: dict[str, dict[str, Any]] = {
     # LTL2Action's Letter-7x7-v3: one fixed map, agent-centred view. With a new map every episode
     # RGTN stayed near 0.35 success after 1.1M frames (results/learning-check/).

@@ -22,6 +22,7 @@ from lotus.experiments.config import Config, ConfigError, resolve_variant
 from lotus.representation.addon import LotusAddon
 from lotus.rl.agent import Agent
 from lotus.rl.algorithm import Algorithm
+from lotus.rl.normalize import ObsNormalizer
 from lotus.rl.ppo import PPO
 from lotus.rl.sac import SAC, SACAgent
 
@@ -143,9 +144,11 @@ def build_agent(cfg: Config, spec: dict[str, Any], device: torch.device) -> Agen
             raise ConfigError(f"config key 'algo.name': sac on env {cfg.env.name!r}: "
                               f"{error}") from None
         return agent.to(device)
+    obs_norm = (ObsNormalizer(spec["obs_shape"], cfg.ppo.clip_obs) if cfg.ppo.norm_obs
+                else None)
     return Agent(spec["obs_shape"], spec["action_space"], encoder, obs_net=cfg.agent.obs_net,
                  actor_hidden=cfg.agent.actor_hidden, critic_hidden=cfg.agent.critic_hidden,
-                 task_grad=cfg.agent.task_grad, addon=addon).to(device)
+                 task_grad=cfg.agent.task_grad, addon=addon, obs_norm=obs_norm).to(device)
 
 
 def load_agent(run_dir: str | Path, device: str = "cpu") -> tuple[Agent | SACAgent, Config]:

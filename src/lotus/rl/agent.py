@@ -22,6 +22,7 @@ from torch.nn import functional as F
 from lotus.ltl.formula import Formula, formulas_by_ids
 from lotus.representation.addon import TaskAddon
 from lotus.rl.networks import make_obs_net, mlp
+from lotus.rl.normalize import ObsNormalizer
 
 TASK_GRAD_CHOICES = ("rl", "none")
 
@@ -53,6 +54,10 @@ class Agent(nn.Module):
     ``addon``: a representation add-on (``TaskAddon``); it decides what the heads see in rollouts,
     updates and evaluation, and its module becomes the ``representation`` submodule (after the
     heads, so the heads' parameters come first, as the plain agent's do).
+
+    ``obs_norm``: running observation statistics (``lotus.rl.normalize.ObsNormalizer``) that
+    ``obs_tensor`` applies everywhere the agent sees an observation; saved with the weights. The
+    agent never updates them: the training algorithm does, so evaluation uses them frozen.
     """
 
     def __init__(
@@ -65,6 +70,7 @@ class Agent(nn.Module):
         critic_hidden: Sequence[int] = (64, 64),
         task_grad: str = "rl",
         addon: TaskAddon | None = None,
+        obs_norm: ObsNormalizer | None = None,
     ) -> None:
         super().__init__()
         if task_grad not in TASK_GRAD_CHOICES:
@@ -92,6 +98,8 @@ class Agent(nn.Module):
         if addon is not None:
             # A submodule: its parameters are in the optimiser, the clipping and state_dict.
             self.representation = addon.module
+        # A submodule only when asked for: agents without it keep their old state_dict keys.
+        self.obs_norm = obs_norm
 
     def load_state_dict(self, state_dict: Mapping[str, Any], strict: bool = True,
                         assign: bool = False) -> Any:
@@ -107,7 +115,10 @@ class Agent(nn.Module):
         return next(self.parameters()).device
 
     def obs_tensor(self, obs: np.ndarray | torch.Tensor) -> torch.Tensor:
-        return torch.as_tensor(obs, device=self.device).float()
+        """Observations as the networks take them: float, on the device, normalised if the
+        agent has ``obs_norm``."""
+        obs = torch.as_tensor(obs, device=self.device).float()
+        return obs if self.obs_norm is None else self.obs_norm(obs)
 
     def embed_tasks(self, task_ids: np.ndarray) -> torch.Tensor:
         """Encoder output ``[B, d]`` for formula ids (distinct formulas are encoded once)."""

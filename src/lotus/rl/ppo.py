@@ -33,6 +33,7 @@ from torch import nn
 from lotus.representation.addon import AddonBatch
 from lotus.rl.agent import Agent, AgentOutput, TaskEmbeddingCache
 from lotus.rl.algorithm import Episode, EpisodeTracker, obs_from_portable, obs_to_portable
+from lotus.rl.normalize import ReturnScaler
 from lotus.rl.storage import RolloutBuffer
 
 # --------------------------------------------------------------------------- settings
@@ -54,6 +55,12 @@ class PPOConfig:
     max_grad_norm: float = 0.5
     norm_adv: bool = False  # torch-ac (LTL2Action) does not normalise advantages
     timeout_as_terminal: bool = True  # LTL2Action: no bootstrapping through the 75-step timeout
+    # Running normalisation (lotus.rl.normalize, Stable-Baselines3's VecNormalize semantics), off
+    # in LTL2Action's settings; the dense-reward manipulation presets turn both on.
+    norm_obs: bool = False  # observations by their running mean / std (the agent's obs_norm)
+    norm_reward: bool = False  # rewards by the running std of the discounted return
+    clip_obs: float = 10.0  # normalised observations are clipped to ±clip_obs
+    clip_reward: float = 10.0  # scaled rewards are clipped to ±clip_reward
 
 
 # --------------------------------------------------------------------------- advantages
@@ -160,6 +167,11 @@ class PPO:
         self.agent, self.env, self.cfg = agent, env, cfg
         self.addon = agent.addon
         self.num_envs = int(env.num_envs)
+        if cfg.norm_obs != (agent.obs_norm is not None):
+            raise ValueError("ppo.norm_obs is {} but the agent was built {} an obs_norm".format(
+                cfg.norm_obs, "without" if cfg.norm_obs else "with"))
+        self.reward_scaler = (ReturnScaler(self.num_envs, cfg.gamma, cfg.clip_reward)
+                              if cfg.norm_reward else None)
         params = list(agent.parameters())
         encoder = list(agent.encoder.parameters())
         groups = None if self.addon is None else self.addon.param_groups(params, encoder, cfg.lr)
@@ -206,13 +218,19 @@ class PPO:
             # The ids the heads are conditioned on (the observed ones but for encoders with
             # several readings of a task, e.g. DeepLTL's paths); stored, so updates re-encode them.
             buf.hold(obs["task"])
+            if agent.obs_norm is not None:  # every observation acted on counts once
+                agent.obs_norm.update(obs["obs"])
             tasks = agent.select_tasks(obs["obs"], obs["task"], self.cache)
             embedding, extras = agent.rollout_embedding(self.cache(tasks), tasks, self.starts)
-            dist, value = agent.heads(agent.obs_tensor(obs["obs"]), embedding)
+            obs_in = agent.obs_tensor(obs["obs"])
+            dist, value = agent.heads(obs_in, embedding)
             action = dist.sample()
             log_prob = agent.log_prob(dist, action)
             action_np = action.cpu().numpy()
-            buf.add(obs["obs"], tasks, action_np, log_prob.cpu().numpy(),
+            # The buffer keeps what the heads saw: with obs_norm, the observation normalised by
+            # this step's statistics, so the update's probability ratios start at exactly 1.
+            stored = obs["obs"] if agent.obs_norm is None else obs_in.cpu().numpy()
+            buf.add(stored, tasks, action_np, log_prob.cpu().numpy(),
                     value.cpu().numpy(), {k: v.cpu().numpy() for k, v in extras.items()})
 
             if agent.continuous:  # the Gaussian's sample is stored; the env gets it clipped
@@ -221,7 +239,9 @@ class PPO:
             done = terminated | truncated
             # Auto-reset: a done env's next observation is its new episode's first.
             self.starts = np.asarray(done, dtype=bool).copy()
-            episodes += self.episode_tracker.step(reward, done, info)
+            episodes += self.episode_tracker.step(reward, done, info)  # the env's own rewards
+            if self.reward_scaler is not None:
+                reward = self.reward_scaler(reward, done)
             # Either way the step ends its episode for GAE: the next row is another episode's
             # first observation, whose value must not be bootstrapped into this one.
             ends = done
@@ -239,8 +259,9 @@ class PPO:
             action_shape, action_dtype = space.shape, np.float32
         else:
             action_shape, action_dtype = (), np.int64
+        obs_dtype = obs.dtype if self.agent.obs_norm is None else np.float32
         return RolloutBuffer(
-            self.cfg.num_steps, self.num_envs, obs.shape[1:], obs.dtype, action_shape, action_dtype
+            self.cfg.num_steps, self.num_envs, obs.shape[1:], obs_dtype, action_shape, action_dtype
         )
 
     def _final_values(self, info: dict, truncated: np.ndarray) -> np.ndarray:
@@ -338,6 +359,8 @@ class PPO:
         self.updates += 1
 
         stats = {name: total / count for name, total in sums.items()}
+        if self.reward_scaler is not None:
+            stats["reward_scale_std"] = self.reward_scaler.std
         var = float(np.var(returns))
         stats["explained_variance"] = (
             float("nan") if var == 0 else 1.0 - float(np.var(returns - buf.values)) / var
@@ -380,6 +403,9 @@ class PPO:
             "episode_discounted": self.episode_tracker.state(),
             "episode_starts": self.starts.copy(),
             "representation_state": self.addon.state_dict() if self.addon is not None else {},
+            # The agent's obs_norm statistics travel in "model"; the return scaler's here.
+            **({"reward_scaler": self.reward_scaler.state_dict()}
+               if self.reward_scaler is not None else {}),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -394,3 +420,8 @@ class PPO:
         self.starts = np.array(state.get("episode_starts", np.zeros(self.num_envs, dtype=bool)))
         if self.addon is not None:
             self.addon.load_state_dict(state.get("representation_state", {}))
+        if self.reward_scaler is not None:
+            if "reward_scaler" not in state:
+                raise ValueError("this checkpoint was written without ppo.norm_reward: it cannot "
+                                 "be continued with it on")
+            self.reward_scaler.load_state_dict(state["reward_scaler"])
