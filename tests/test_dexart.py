@@ -3,6 +3,7 @@ batching and seeding."""
 
 from __future__ import annotations
 
+import dataclasses
 import pickle
 import warnings
 
@@ -22,6 +23,7 @@ from lotus.envs.dexart.objects import (
     SEEN_SCALE,
     SEEN_SHAPES,
     SPLITS,
+    UNSEEN_OFFSET,
     UNSEEN_ONLY_SHAPE,
     instances,
 )
@@ -55,6 +57,43 @@ def test_seen_and_unseen_instances_are_fixed_disjoint_and_documented(category: s
     # A pure function of the generator seed: rebuilding gives the same instances.
     instances.cache_clear()
     assert instances(category, "seen") == seen and instances(category, "unseen") == unseen
+
+
+# The first two instances of the first unseen split (scale and shape only), as the results made
+# with it had them: unseen_scale must keep drawing exactly these.
+FIRST_UNSEEN_SCALES = {"toilet": (1.20124, 0.75963), "trashcan": (0.867934, 0.814497),
+                       "faucet": (1.14017, 0.805397), "dispenser": (1.124863, 0.822851)}
+
+
+@pytest.mark.parametrize("category", CATEGORIES)
+def test_unseen_scale_is_the_first_unseen_split(category: str) -> None:
+    first = instances(category, "unseen_scale")[:2]
+    assert tuple(round(i.scale, 6) for i in first) == FIRST_UNSEEN_SCALES[category]
+    assert all(i["offset_x"] == 0.0 for i in instances(category, "unseen_scale"))
+
+
+@pytest.mark.parametrize("category", CATEGORIES)
+def test_unseen_objects_stand_aside_and_resist_more(category: str) -> None:
+    seen, unseen = instances(category, "seen"), instances(category, "unseen")
+    assert all(i["offset_x"] == 0.0 for i in seen)
+    offsets = np.array([i["offset_x"] for i in unseen])
+    assert np.all((UNSEEN_OFFSET[0] <= np.abs(offsets)) & (np.abs(offsets) <= UNSEEN_OFFSET[1]))
+    assert (offsets > 0).any() and (offsets < 0).any()  # both sides
+    # In the compiled scene the handle is moved sideways by the offset (real MuJoCo).
+    for inst in (seen[0], *unseen[:2]):
+        model, idx = scene_model(inst)
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        reference, _ = scene_model(dataclasses.replace(
+            inst, params=tuple((k, 0.0 if k == "offset_x" else v) for k, v in inst.params)))
+        ref_data = mujoco.MjData(reference)
+        mujoco.mj_forward(reference, ref_data)
+        shift = data.site_xpos[idx.handle_site] - ref_data.site_xpos[idx.handle_site]
+        # (the MJCF is written to 5 decimals)
+        np.testing.assert_allclose(shift, [inst["offset_x"], 0.0, 0.0], atol=1e-5)
+    # Damping is drawn from the seen range and multiplied by 1.5-2.5 on unseen objects.
+    seen_damping = np.mean([i["damping"] for i in seen])
+    assert np.mean([i["damping"] for i in unseen]) > 1.4 * seen_damping
 
 
 @pytest.mark.parametrize("split", SPLITS)

@@ -30,7 +30,8 @@ def test_the_category_is_the_task_type_and_the_splits_are_object_sets(tmp_path) 
     assert run.run_id == "none-faucet-s1" and run.task_type == "faucet"
     assert run.build_config().env.tasks == FAUCET_TASK
     assert run.eval_splits == (("seen", FAUCET_TASK, {"objects": "seen"}),
-                               ("unseen", FAUCET_TASK, {"objects": "unseen"}))
+                               ("unseen", FAUCET_TASK, {"objects": "unseen"}),
+                               ("unseen_scale", FAUCET_TASK, {"objects": "unseen_scale"}))
     record = run_one(run, episodes=4, eval_seed=0)
     assert record["status"] == "done", record.get("error")
     out = Path(run.config["out"])
@@ -45,7 +46,7 @@ def test_the_category_is_the_task_type_and_the_splits_are_object_sets(tmp_path) 
 @pytest.mark.parametrize(("key", "value", "message"), [
     ("task_types", ["avoidance"], r"'task_types': faucet has one task type, 'faucet'"),
     ("eval", {"splits": ["iid"]}, r"'eval.splits': faucet is evaluated on object instances, "
-                                  r"seen and unseen; got 'iid'"),
+                                  r"seen, unseen, unseen_scale; got 'iid'"),
 ])
 def test_a_task_split_on_an_instance_env_is_a_config_error(key, value, message) -> None:
     with pytest.raises(ConfigError, match=message):

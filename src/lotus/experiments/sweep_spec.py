@@ -41,7 +41,7 @@ DEFAULT_VARIANT = "default"
 # Environments whose evaluation splits are sets of object instances (env options), not task
 # samplers: the category is the task type, the task is its preset's formula.
 INSTANCE_SPLITS: dict[str, dict[str, dict[str, Any]]] = {
-    category: {"seen": {"objects": "seen"}, "unseen": {"objects": "unseen"}}
+    category: {split: {"objects": split} for split in ("seen", "unseen", "unseen_scale")}
     for category in ("toilet", "trashcan", "faucet", "dispenser")}
 _KEYS = ("name", "env", "encoders", "task_types", "seeds", "frames", "base", "variants", "eval",
          "cpus_per_run")
@@ -203,7 +203,7 @@ def parse_sweep(data: dict[str, Any], where: str = "sweep") -> SweepSpec:
         bad = [s for s in evaluation.splits if s not in instance_splits]
         if bad:
             raise ConfigError(f"{where}: sweep key 'eval.splits': {env} is evaluated on object "
-                              f"instances, {' and '.join(instance_splits)}; got {bad[0]!r}")
+                              f"instances, {', '.join(instance_splits)}; got {bad[0]!r}")
     for task_type in spec.task_types if instance_splits is None else ():
         try:  # unknown environment or task type: fail now
             splits(spec.env, task_type, "iid")

@@ -14,18 +14,28 @@ faucet        lever on a hub on top of the column    revolute about vertical    
 dispenser     pump head on a spring (preloaded)      prismatic, downwards         press depth
 ============  ====================================  ===========================  ================
 
-The seen / unseen split (DexArt's generalisation split) is disjoint by construction, on two axes:
+The seen / unseen split (DexArt's generalisation split) is disjoint by construction. The
+``unseen`` instances differ from every seen one on four axes:
 
 * **overall scale**: seen instances are drawn with a size multiplier in ``SEEN_SCALE``
   (0.90-1.10), unseen ones in ``UNSEEN_SCALES`` (0.75-0.88 or 1.12-1.25), a range never trained on;
 * **handle shape**: every category has a handle shape used only by unseen instances
   (``UNSEEN_ONLY_SHAPE``); every even-numbered unseen instance has it, the others draw from the
-  seen shapes (so a policy is tested both on new sizes alone and on new sizes with a new shape).
+  seen shapes (so a policy is tested both on new sizes alone and on new sizes with a new shape);
+* **placement**: seen objects stand on the hand's centre line (x = 0); unseen ones are moved
+  sideways by ``UNSEEN_OFFSET`` (3-6 cm, either side), so a reach memorised on the seen objects
+  misses and only a policy that reads the handle's position from its observation gets there;
+* **resistance**: the joint's damping and friction loss (and the dispenser's spring stiffness)
+  are multiplied by ``UNSEEN_RESISTANCE`` (1.5-2.5), so a push that just opens a seen part
+  falls short on an unseen one.
 
-The remaining parameters (joint range, damping, friction, spring, placement) come from the same
-ranges in both splits. Instances are a pure function of ``GENERATOR_SEED``: the same on every
-machine and every run, like DexArt's fixed PartNet-Mobility id lists. This module builds strings
-only; :mod:`lotus.envs.dexart.scene` compiles them with the hand.
+``unseen_scale`` is the earlier, easier generalisation split (scale and shape only: trained No-LTL
+agents did as well on it as on the seen objects); its instances are unchanged, so results on it
+stay comparable. The remaining parameters (joint range, spring preload, sizes' proportions,
+placement along y) come from the same ranges in every split. Instances are a pure function of
+``GENERATOR_SEED``: the same on every machine and every run, like DexArt's fixed
+PartNet-Mobility id lists. This module builds strings only; :mod:`lotus.envs.dexart.scene`
+compiles them with the hand.
 """
 
 from __future__ import annotations
@@ -37,12 +47,18 @@ from functools import cache
 import numpy as np
 
 CATEGORIES = ("toilet", "trashcan", "faucet", "dispenser")
-SPLITS = ("seen", "unseen")
-NUM_INSTANCES = {"seen": 12, "unseen": 8}
+SPLITS = ("seen", "unseen", "unseen_scale")
+NUM_INSTANCES = {"seen": 12, "unseen": 8, "unseen_scale": 8}
 GENERATOR_SEED = 20  # issue 20; changing it changes every instance (and every result)
+# Each split's random stream: unseen_scale keeps the stream the first unseen split had, so its
+# instances are those of the results made with it.
+_STREAM = {"seen": 0, "unseen_scale": 1, "unseen": 2}
 
 SEEN_SCALE = (0.90, 1.10)
 UNSEEN_SCALES = ((0.75, 0.88), (1.12, 1.25))
+UNSEEN_OFFSET = (0.03, 0.06)  # |sideways displacement| of an unseen object, metres
+UNSEEN_RESISTANCE = (1.5, 2.5)  # multiplier on an unseen joint's damping, friction, stiffness
+_RESISTANCE_KEYS = ("damping", "friction", "stiffness")
 
 SEEN_SHAPES = {
     "toilet": ("box", "capsule"),  # the tab sticking out of the lid's front edge
@@ -136,7 +152,7 @@ class ObjectInstance:
 
 def _draw_instance(category: str, split: str, index: int,
                    rng: np.random.Generator) -> ObjectInstance:
-    if split == "seen":
+    if split == "seen":  # the two unseen splits share their scale and shape draws
         low, high = SEEN_SCALE
         shape = str(rng.choice(SEEN_SHAPES[category]))
     else:
@@ -144,13 +160,21 @@ def _draw_instance(category: str, split: str, index: int,
         pick = str(rng.choice(SEEN_SHAPES[category]))  # drawn always: streams stay aligned
         shape = UNSEEN_ONLY_SHAPE[category] if index % 2 == 0 else pick
     scale = float(rng.uniform(low, high))
-    params = []
+    params = {}
     for key, (a, b) in sorted(_RANGES[category].items()):
         value = float(rng.uniform(a, b))
         if key not in _UNSCALED and not key.endswith("_y"):
             value *= scale
-        params.append((key, value))
-    return ObjectInstance(category, split, index, scale, shape, tuple(params))
+        params[key] = value
+    params["offset_x"] = 0.0
+    if split == "unseen":  # drawn after the others: the shared parameters' streams stay aligned
+        side = 1.0 if rng.integers(2) else -1.0
+        params["offset_x"] = side * float(rng.uniform(*UNSEEN_OFFSET))
+        resistance = float(rng.uniform(*UNSEEN_RESISTANCE))
+        for key in _RESISTANCE_KEYS:
+            if key in params:
+                params[key] *= resistance
+    return ObjectInstance(category, split, index, scale, shape, tuple(sorted(params.items())))
 
 
 @cache
@@ -159,9 +183,9 @@ def instances(category: str, split: str) -> tuple[ObjectInstance, ...]:
     if category not in CATEGORIES:
         raise ValueError(f"unknown category {category!r}; known: {', '.join(CATEGORIES)}")
     if split not in SPLITS:
-        raise ValueError(f"objects must be 'seen' or 'unseen', got {split!r}")
+        raise ValueError(f"objects must be one of {', '.join(SPLITS)}, got {split!r}")
     rng = np.random.default_rng(np.random.SeedSequence(
-        [GENERATOR_SEED, CATEGORIES.index(category), SPLITS.index(split)]))
+        [GENERATOR_SEED, CATEGORIES.index(category), _STREAM[split]]))
     return tuple(_draw_instance(category, split, i, rng) for i in range(NUM_INSTANCES[split]))
 
 
@@ -208,7 +232,7 @@ def _toilet(inst: ObjectInstance) -> str:
         handle = (f'        <geom name="tab" type="sphere" pos="{_v(0, front + r, t + r)}" '
                   f'size="{_FMT(r)}" density="250" rgba="{_PART_RGBA}"/>')
         site = (0.0, front + r, t + r)
-    return f"""    <body name="object" pos="{_v(0, centre_y, 0)}">
+    return f"""    <body name="object" pos="{_v(inst['offset_x'], centre_y, 0)}">
       <geom name="bowl" type="box" pos="{_v(0, 0, h / 2)}" size="{_v(w, d, h / 2)}"
             rgba="{_BODY_RGBA}"/>
       <body name="part" pos="{_v(0, d + gap, h + t)}">
@@ -245,7 +269,7 @@ def _trashcan(inst: ObjectInstance) -> str:
         handle = (f'{posts}\n        <geom name="bar" type="capsule" '
                   f'fromto="{_v(-length / 2, y, top - r)} {_v(length / 2, y, top - r)}" '
                   f'size="{_FMT(r)}" density="250" rgba="{_PART_RGBA}"/>')
-    return f"""    <body name="object" pos="{_v(0, centre_y, 0)}">
+    return f"""    <body name="object" pos="{_v(inst['offset_x'], centre_y, 0)}">
       <geom name="can" type="box" pos="{_v(0, 0, h / 2)}" size="{_v(w, d, h / 2)}"
             rgba="{_BODY_RGBA}"/>
       <body name="part" pos="{_v(0, d, h + t)}">
@@ -278,7 +302,7 @@ def _faucet(inst: ObjectInstance) -> str:
             f'rgba="{_PART_RGBA}"/>'
             for k, a in enumerate(np.arange(4) * np.pi / 2))
         length = arm
-    return f"""    <body name="object" pos="{_v(0, inst['centre_y'], 0)}">
+    return f"""    <body name="object" pos="{_v(inst['offset_x'], inst['centre_y'], 0)}">
       <geom name="column" type="cylinder" pos="{_v(0, 0, h / 2)}" size="{_v(r, h / 2)}"
             rgba="{_BODY_RGBA}"/>
       <geom name="spout" type="capsule" fromto="{_v(0, 0, 0.6 * h)} {_v(0, -spout, 0.6 * h)}"
@@ -312,7 +336,7 @@ def _dispenser(inst: ObjectInstance) -> str:
                 f'size="{_v(hr, hr, 1.6 * hh)}" density="150" rgba="{_PART_RGBA}"/>')
     # springref < 0 preloads the spring: at rest it presses the head up against the limit, so
     # gravity does not sag it and it springs back after a press.
-    return f"""    <body name="object" pos="{_v(0, inst['centre_y'], 0)}">
+    return f"""    <body name="object" pos="{_v(inst['offset_x'], inst['centre_y'], 0)}">
       <geom name="bottle" type="cylinder" pos="{_v(0, 0, h / 2)}" size="{_v(r, h / 2)}"
             rgba="{_BODY_RGBA}"/>
       <geom name="neck" type="cylinder" pos="{_v(0, 0, h + nh / 2)}" size="{_v(nr, nh / 2)}"

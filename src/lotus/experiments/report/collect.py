@@ -27,9 +27,11 @@ ENV_LABELS: dict[str, str] = {"letterworld": "LetterWorld", "zones": "ZoneEnv",
                               "bootcamp": "Bootcamp", **CATEGORY_LABELS}
 TYPE_LABELS: dict[str, str] = {"avoidance": "Avoidance", "partially_ordered": "Partially-Ordered",
                                **CATEGORY_LABELS}
-SPLIT_ORDER: tuple[str, ...] = ("iid", "depth", "conjuncts", "long", "seen", "unseen")
+SPLIT_ORDER: tuple[str, ...] = ("iid", "depth", "conjuncts", "long", "seen", "unseen",
+                                 "unseen_scale")
 SPLIT_LABELS: dict[str, str] = {"iid": "i.i.d.", "depth": "Depth↑", "conjuncts": "Conjuncts↑",
-                                "long": "Long", "seen": "Seen", "unseen": "Unseen"}
+                                "long": "Long", "seen": "Seen", "unseen": "Unseen",
+                                "unseen_scale": "Unseen (scale only)"}
 
 
 class ReportError(ValueError):
