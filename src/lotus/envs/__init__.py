@@ -1,9 +1,11 @@
 """Environments as TL-MDPs: LetterWorld, the LTL bootcamp, and the task wrappers (single and
-batched) that turn any labelled environment into one. The Gymnasium ids are registered by
+batched) that turn any labelled environment into one, and ``make_task_env`` for your own
+Gymnasium env. The Gymnasium ids are registered by
 ``import lotus``, which importing this package runs first (see :mod:`lotus.env_ids`).
 """
 
 from lotus.envs.bootcamp import LTLBootcamp, LTLBootcampVec
+from lotus.envs.gym_world import GymnasiumWorld, make_task_env
 from lotus.envs.letterworld import LetterWorld
 from lotus.envs.letterworld_vec import LetterWorldVec
 from lotus.envs.maps import is_valid_map, parse_grid
@@ -23,6 +25,7 @@ from lotus.envs.zones import make_zone_task, make_zone_task_vec, register_zone_e
 __all__ = [
     "ENV_IDS",
     "BatchedWorld",
+    "GymnasiumWorld",
     "LTLBootcamp",
     "LTLBootcampVec",
     "LetterWorld",
@@ -36,6 +39,7 @@ __all__ = [
     "make_bootcamp_vec",
     "make_letterworld_task",
     "make_letterworld_task_vec",
+    "make_task_env",
     "make_zone_task",
     "make_zone_task_vec",
     "parse_grid",

@@ -76,6 +76,8 @@ class ProgressionTable:
         self.ids[state] = formula.id
         self.outcome[state] = 1.0 if formula is TRUE else -1.0 if formula is FALSE else 0.0
         if formula.idle and len(self.label_sets):  # filled now: most steps have nothing true
+            if len(self.label_sets) > self.next.shape[1]:  # labels met since the last step
+                self._grow(cols=len(self.label_sets))
             quiet = self._groups(formula)[2]
             if quiet is not None:
                 self.next[state, quiet] = state

@@ -23,6 +23,8 @@ Contract (PPO and the evaluators are written against it):
   ``observation_space``, ``action_space``, ``propositions``, ``label_sets``, ``sampler``.
 
 Reward and termination follow eq. 1 as in the single wrapper (see :mod:`lotus.envs.task_wrapper`).
+With ``task=None`` nothing is asked: every episode's task is ``true``, no task reward is paid and
+episodes end only where the world ends them (standard benchmarks on the env's own reward).
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ from gymnasium.vector.utils import batch_space
 
 from lotus.envs.progression_table import ProgressionTable
 from lotus.envs.tasks import TaskChecker, TaskSpec, as_sampler, task_id_space, task_rng
-from lotus.ltl.formula import Formula
+from lotus.ltl.formula import TRUE, Formula
 
 
 class BatchedWorld(Protocol):
@@ -70,19 +72,19 @@ class VecTaskEnv(VectorEnv):
 
     Args:
         world: the batched labelled environment.
-        task: a TaskSampler, a fixed Formula, a sampler name or formula text.
+        task: a TaskSampler, a fixed Formula, a sampler name or formula text; None for no task.
         task_reward: r_φ of eq. 1.
         timeout_terminal: report the world's timeout as a termination instead of a truncation.
         max_cached_formulas: size of the progression table before it is compacted.
     """
 
-    def __init__(self, world: BatchedWorld, task: TaskSpec, *, task_reward: float = 1.0,
+    def __init__(self, world: BatchedWorld, task: TaskSpec | None, *, task_reward: float = 1.0,
                  timeout_terminal: bool = False, max_cached_formulas: int = 1 << 16) -> None:
         self.world = world
         self.num_envs = world.num_envs
         self.propositions = tuple(world.propositions)
         self.label_sets = world.label_sets
-        self.sampler = as_sampler(task, self.propositions)
+        self.sampler = None if task is None else as_sampler(task, self.propositions)
         self.task_reward = np.float32(task_reward)
         self.timeout_terminal = timeout_terminal
         # A world with a per-step dense reward says what an early success forfeits (DexArt's
@@ -138,6 +140,8 @@ class VecTaskEnv(VectorEnv):
         env_reward, env_terminated, env_truncated, labels = self.world.step_world(actions)
         state = self._state = self._table.step(self._state, labels)
         outcome = self._table.outcome[state]  # +1 TRUE, -1 FALSE, 0 undecided
+        if self.sampler is None:  # no task: `true` is never an outcome
+            outcome = np.zeros_like(outcome)
         reward = (env_reward + self.task_reward * outcome).astype(np.float32, copy=False)
         success = outcome > 0
         if self._early_end_bonus is not None and success.any():
@@ -187,7 +191,10 @@ class VecTaskEnv(VectorEnv):
 
     def _start_episodes(self, index: np.ndarray) -> None:
         rngs = self._task_rngs
-        tasks = [self._check(self.sampler.sample(rngs[i])) for i in index.tolist()]
+        if self.sampler is None:
+            tasks = [TRUE] * len(index)
+        else:
+            tasks = [self._check(self.sampler.sample(rngs[i])) for i in index.tolist()]
         self._state[index] = [self._table.state(f) for f in tasks]
         self._episode_task[index] = [f.id for f in tasks]
         for i, f in zip(index.tolist(), tasks, strict=True):

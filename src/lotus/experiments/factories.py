@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import random
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -69,9 +70,10 @@ def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,
              num_envs: int | None = None, **overrides: Any):
     """The batched task environment of ``cfg.env`` (``tasks``/``num_envs``/options override it).
 
-    ``env.name`` is ``letterworld``, ``bootcamp``, ``zones``, or a Gymnasium id with a vector
-    entry point; ``env.options`` go to the factory (``fixed_map``, ``agent_centric``,
-    ``timeout`` ...).
+    ``env.name`` is ``letterworld``, ``bootcamp``, ``zones`` ... (the built-in factories), a
+    ``lotus/`` Gymnasium id with a vector entry point, or your own env (``own_env``): any other
+    registered Gymnasium id, or ``module:factory``. ``env.options`` go to the factory
+    (``fixed_map``, ``agent_centric``, ``timeout`` ...).
     """
     import gymnasium as gym
 
@@ -79,7 +81,9 @@ def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,
     options = {**cfg.env.options, **overrides}
     n = num_envs or cfg.env.num_envs
     task = tasks or cfg.env.tasks
-    if cfg.env.name in factories:
+    if is_own_env(cfg.env.name):
+        env = own_env(cfg.env.name, n, task, options)
+    elif cfg.env.name in factories:
         try:
             env = factories[cfg.env.name](n, task, **options)
         except TypeError as error:  # an unknown option: name it
@@ -93,6 +97,53 @@ def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,
     if seed is not None:
         env.reset(seed=seed)
     return env
+
+
+def is_own_env(name: str) -> bool:
+    """``module:factory``, or a Gymnasium id that is not one of lotus's own."""
+    import gymnasium as gym
+
+    return ":" in name or (name in gym.registry and not name.startswith("lotus/"))
+
+
+def own_env(name: str, num_envs: int, tasks: str | None, options: dict[str, Any]):
+    """Your own env as a batched TL-MDP (``lotus.envs.gym_world``). ``name``: a Gymnasium id or
+    ``module:factory`` (called with the remaining options); options ``labelling``
+    (``module:function``, default: no propositions) and ``propositions`` (default the labelling
+    function's ``propositions`` attribute). ``tasks``: a sampler, a formula, or ``none`` for no
+    task (also what the default task, LetterWorld's sampler, means for an env whose labelling
+    declares no propositions)."""
+    import gymnasium as gym
+
+    from lotus.envs.gym_world import load_object, make_task_env, no_labels
+
+    def load(path: str, key: str) -> Any:
+        try:
+            return load_object(path)
+        except ValueError as error:
+            raise ConfigError(f"config key {key!r}: {error}") from None
+
+    options = dict(options)
+    labelling = no_labels
+    if options.get("labelling") is not None:
+        labelling = load(str(options.pop("labelling")), "env.options.labelling")
+    propositions = options.pop("propositions", None)
+    if propositions is None:
+        propositions = getattr(labelling, "propositions", ())
+    if isinstance(propositions, str):  # "a,b" or "a b" from the command line
+        propositions = propositions.replace(",", " ").split()
+    factory = load(name, "env.name") if ":" in name else partial(gym.make, name)
+
+    def make_one() -> gym.Env:
+        return factory(**options)
+
+    no_task = tasks is None or str(tasks).strip().lower() in ("none", "true") or (
+        not propositions and tasks == Config().env.tasks)
+    try:
+        return make_task_env(make_one, labelling, tuple(propositions),
+                             tasks=None if no_task else tasks, num_envs=num_envs)
+    except TypeError as error:  # a factory's unknown option, or an observation space we refuse
+        raise ConfigError(f"config key 'env.name' ({name}): {error}") from None
 
 
 def make_single_env(cfg: Config, tasks: str | None = None, **overrides: Any):
