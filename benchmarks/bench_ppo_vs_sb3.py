@@ -10,9 +10,9 @@ return std, both clipped at 10. The networks are each library's own default: SB3
 continuous-control run builds it (a shared 64-64 tanh observation MLP, a 64-64-64 ReLU actor
 with LTL2Action's bounded std head, a 64-64 tanh critic).
 
-Our side runs the env as a TL-MDP through a small adapter (a ``BatchedWorld`` over Gymnasium
-envs whose task ``F unreachable`` is never decided, so episodes end only where the env ends
-them, and the reward is the env's) with the No-LTL encoder. Final return: the mean undiscounted
+Our side runs the env as a TL-MDP with no task (``lotus.envs.make_task_env``, the path for your
+own envs: episodes end only where the env ends them, the reward is the env's) with the No-LTL
+encoder. Final return: the mean undiscounted
 return of ``--eval-episodes`` deterministic episodes with the normalisation statistics frozen.
 Stable-Baselines3 is a dev/benchmark extra (``pip install stable-baselines3``), never a runtime
 dependency.
@@ -28,7 +28,6 @@ import argparse
 import json
 import sys
 import time
-from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -40,60 +39,19 @@ SETTINGS = {"n_steps": 2048, "batch_size": 64, "n_epochs": 10, "learning_rate": 
             "vf_coef": 0.5, "max_grad_norm": 0.5}
 
 
-class GymWorld:
-    """The ``BatchedWorld`` of ``lotus.envs.vec_task`` over plain Gymnasium envs: no
-    propositions are ever true (one empty label), the reward and the episode ends are the env's."""
-
-    propositions = ("unreachable",)
-    label_sets = (frozenset(),)
-    render_mode = None
-
-    def __init__(self, env_fns: Sequence[Callable[[], Any]]) -> None:
-        import gymnasium as gym
-
-        self.envs = [fn() for fn in env_fns]
-        self.num_envs = len(self.envs)
-        space = self.envs[0].observation_space
-        self.single_observation_space = gym.spaces.Box(space.low.astype(np.float32),
-                                                       space.high.astype(np.float32),
-                                                       space.shape, np.float32)
-        self.single_action_space = self.envs[0].action_space
-        self._obs = np.zeros((self.num_envs, *space.shape), dtype=np.float32)
-
-    def reset_envs(self, index: np.ndarray, seeds: Sequence[int | None] | None = None) -> None:
-        for k, i in enumerate(np.asarray(index).tolist()):
-            self._obs[i] = self.envs[i].reset(seed=None if seeds is None else seeds[k])[0]
-
-    def step_world(self, actions: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        n = self.num_envs
-        reward = np.zeros(n, dtype=np.float32)
-        terminated, truncated = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
-        for i, env in enumerate(self.envs):
-            obs, reward[i], terminated[i], truncated[i], _ = env.step(actions[i])
-            self._obs[i] = obs
-        return reward, terminated, truncated, np.zeros(n, dtype=np.int64)
-
-    def observe(self, index: np.ndarray | None = None) -> np.ndarray:
-        return self._obs.copy() if index is None else self._obs[index]
-
-    def render(self, index: int = 0, caption: str = "") -> Any:
-        raise NotImplementedError("GymWorld renders nothing")
-
-
 def run_ours(env_id: str, seed: int, steps: int, eval_episodes: int) -> dict[str, Any]:
     import gymnasium as gym
     import torch
 
     from lotus import encoders
-    from lotus.envs.vec_task import VecTaskEnv
+    from lotus.envs import make_task_env
     from lotus.experiments.factories import seed_everything
     from lotus.ltl.vocabulary import Vocabulary
     from lotus.rl import PPO, Agent, PPOConfig
     from lotus.rl.normalize import ObsNormalizer
 
     seed_everything(seed)
-    env = VecTaskEnv(GymWorld([lambda: gym.make(env_id)]), "F unreachable")
+    env = make_task_env(lambda: gym.make(env_id), num_envs=1)
     obs_shape = env.single_observation_space["obs"].shape
     agent = Agent(obs_shape, env.single_action_space,
                   encoders.make("none", Vocabulary(env.propositions)), obs_net="mlp",
@@ -116,7 +74,7 @@ def run_ours(env_id: str, seed: int, steps: int, eval_episodes: int) -> dict[str
         _progress("ours", seed, ppo.global_step, steps, curve, start)
     seconds = time.perf_counter() - start
 
-    eval_env = VecTaskEnv(GymWorld([lambda: gym.make(env_id)]), "F unreachable")
+    eval_env = make_task_env(lambda: gym.make(env_id), num_envs=1)
     returns: list[float] = []
     obs, _ = eval_env.reset(seed=10_000 + seed)
     while len(returns) < eval_episodes:
