@@ -131,10 +131,50 @@ def _truth(node: Any, word: Lasso, memo: dict[int, tuple[Any, list[bool]]]) -> l
             if new == out:
                 break
             out = new
+    elif op == "release":  # only in ``nnf``'s output
+        left, right = sub
+        out = [True] * n
+        while True:  # greatest fixpoint of R = right ∧ (left ∨ X R)
+            new = [right[i] and (left[i] or out[word.successor(i)]) for i in range(n)]
+            if new == out:
+                break
+            out = new
     else:
         raise ValueError(f"unknown operator {op!r} in {node!r}")
     memo[id(node)] = (node, out)
     return out
+
+
+def nnf(node: Any, negated: bool = False) -> Any:
+    """The negation normal form of ``node`` (a raw tree or a Formula) as a raw tree: negations
+    pushed down to the propositions, with the dual operators ``!F x = G !x``, ``!G x = F !x``,
+    ``!X x = X !x`` and ``!(x U y) = !x R !y`` (``release``, which ``truth`` reads)."""
+    op, children, name = _view(node)
+    if op == "prop":
+        return ("not", name) if negated else name
+    if op in ("true", "false"):
+        return "True" if (op == "true") != negated else "False"
+    if op == "not":
+        return nnf(children[0], not negated)
+    if op == "implies":  # x -> y = !x | y
+        left, right = children
+        return nnf(("or", ("not", left), right), negated)
+    dual = {"and": "or", "or": "and", "eventually": "always", "always": "eventually",
+            "until": "release", "next": "next"}
+    return (dual[op] if negated else op, *(nnf(c, negated) for c in children))
+
+
+def nnf_is_cosafe(tree: Any) -> bool:
+    """The definition of syntactic co-safety, on a tree in negation normal form: no ``G``, no
+    ``R``, and no negation above anything but a proposition."""
+    if isinstance(tree, str):
+        return True
+    op, *children = tree
+    if op in ("always", "release"):
+        return False
+    if op == "not":
+        return isinstance(children[0], str) and children[0] not in _CONST
+    return all(nnf_is_cosafe(c) for c in children)
 
 
 def render(node: Any) -> str:
@@ -219,6 +259,8 @@ __all__ = [
     "holds",
     "labels",
     "lassos",
+    "nnf",
+    "nnf_is_cosafe",
     "raw_trees",
     "render",
     "truth",

@@ -248,11 +248,17 @@ def test_bad_tuples(task: Any, phrase: str) -> None:
 # ----------------------------------------------------------------------------- analysis
 
 
+# Co-safety is read on the negation normal form: a negation over a propositional part is fine,
+# and so are !G x (= F !x) and !X x (= X !x).
 COSAFE = ["a", "true", "!a", "F a", "a U b", "!a U (b & F c)", "X a & F (b | !c)",
-          "F (a & F (b & F c))", "a -> F b", "X !a"]
-NOT_COSAFE = [("G a", "G a"), ("F a & G b", "G b"), ("!F a", "!F a"), ("!(a U b)", "!(a U b)"),
+          "F (a & F (b & F c))", "a -> F b", "X !a", "!(a | b) U c", "F !(a & b)", "!X a",
+          "!G !a", "!(a -> b) U c", "((a | b | c | d) -> F (e & F (f & F g))) U (h & F i)"]
+# (formula, the part that breaks co-safety): a G, or an F / U under a negation.
+NOT_COSAFE = [("G a", "G a"), ("F a & G b", "G b"), ("!F a", "F a"), ("!(a U b)", "a U b"),
               ("F G a", "G a"), ("a U (b & G !c)", "G !c"), ("G F a", "G F a"),
-              ("F a -> b", "!F a"), ("!X a", "!X a")]
+              ("F a -> b", "F a"), ("!(a & F b)", "F b"), ("!X F a", "F a"),
+              ("!(a & !G b)", "G b"), ("!(a -> F b)", "F b"),
+              ("!(a | X (b U c))", "b U c")]
 
 
 @pytest.mark.parametrize("text", COSAFE)

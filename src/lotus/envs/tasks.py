@@ -8,7 +8,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 from gymnasium import spaces
 
-from lotus.ltl.analysis import non_cosafe_part, propositions
+from lotus.ltl.analysis import cosafety_violation, propositions
 from lotus.ltl.formula import Formula, propositions_mask
 from lotus.ltl.parser import parse
 from lotus.ltl.samplers import FixedTask, TaskSampler, make_sampler
@@ -67,11 +67,9 @@ def check_task(task: Formula, env_propositions: Iterable[str], env_name: str) ->
         raise UnsupportedTaskError(
             f"task {task.text!r} uses {sorted(unlabelled)}, which {env_name} does not label "
             f"(it labels {sorted(env_propositions)})")
-    part = non_cosafe_part(task)
-    if part is not None:
-        raise UnsupportedTaskError(
-            f"task {task.text!r} is not co-safe: its part {part.text!r} can never be satisfied "
-            "in finitely many steps (no G, negation only on propositions)")
+    violation = cosafety_violation(task)
+    if violation is not None:
+        raise UnsupportedTaskError(f"task {task.text!r} is not co-safe: {violation.reason}")
 
 
 class TaskChecker:

@@ -3,7 +3,15 @@
 Depends on the standard library and numpy only.
 """
 
-from lotus.ltl.analysis import is_cosafe, non_cosafe_part, propositions, size, subformulas
+from lotus.ltl.analysis import (
+    CosafetyViolation,
+    cosafety_violation,
+    is_cosafe,
+    non_cosafe_part,
+    propositions,
+    size,
+    subformulas,
+)
 from lotus.ltl.automaton import AutomatonTooLargeError, ProgressionDFA
 from lotus.ltl.entailment import entails
 from lotus.ltl.formula import (
@@ -38,6 +46,7 @@ __all__ = [
     "Always",
     "And",
     "AutomatonTooLargeError",
+    "CosafetyViolation",
     "Eventually",
     "FixedTask",
     "Formula",
@@ -52,6 +61,7 @@ __all__ = [
     "Vocabulary",
     "batch_graphs",
     "batch_tokens",
+    "cosafety_violation",
     "entails",
     "formula_by_id",
     "formulas_by_ids",

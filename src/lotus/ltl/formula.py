@@ -55,8 +55,9 @@ _PRECEDENCE: Final = {
 class Formula:
     """One interned LTL formula node. Build it with the constructors, never directly."""
 
-    __slots__ = ("__weakref__", "_entails", "_progress", "_sort_key", "args", "cosafe", "id",
-                 "idle", "mask", "name", "needs", "now", "op", "support", "text")
+    __slots__ = ("__weakref__", "_entails", "_progress", "_sort_key", "args", "cosafe",
+                 "cosafe_negated", "id", "idle", "mask", "name", "needs", "now", "op", "support",
+                 "text")
 
     op: str
     args: tuple[Formula, ...]
@@ -69,7 +70,8 @@ class Formula:
     needs: int  # what every syntactic proof of ``a ⊨ self`` must find in ``a``
     now: int  # a proposition of these must hold now, or the next step is FALSE (0: none)
     support: int  # those that can change the next step alone (single-proposition labels)
-    cosafe: bool  # syntactically co-safe
+    cosafe: bool  # syntactically co-safe: the negation normal form has no G and no R
+    cosafe_negated: bool  # ``Not(self)`` is syntactically co-safe
     idle: bool  # shown: progress(self, {}) is self
     _progress: dict
     _entails: dict
@@ -183,12 +185,13 @@ def _intern(op: str, args: tuple[Formula, ...], name: str | None) -> Formula:
         for child in args:
             mask |= child.mask
     setter(node, "mask", mask)
-    needs, now, support, cosafe, idle = facts.of(op, args, mask)
+    needs, now, support, cosafe, cosafe_negated, idle = facts.of(op, args, mask)
     setter(node, "idle", idle)
     setter(node, "needs", needs)
     setter(node, "now", now)
     setter(node, "support", support)
     setter(node, "cosafe", cosafe)
+    setter(node, "cosafe_negated", cosafe_negated)
     setter(node, "_sort_key", (_SORT_RANK.get(op, 2), node.text))
     setter(node, "_progress", {})
     setter(node, "_entails", {})

@@ -2,7 +2,7 @@
 
 Grammar, loosest binding first (``U`` and ``->`` group to the right)::
 
-    implies := or ("->" implies)?
+    implies := or (("->" | "=>") implies)?      # "=>" is DeepLTL's spelling of "->"
     or      := and ("|" and)*
     and     := until ("&" until)*
     until   := unary ("U" until)?
