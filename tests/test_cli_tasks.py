@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 
 from lotus.cli import main
@@ -61,9 +65,56 @@ def test_user_errors_are_one_line_and_exit_2(capsys, argv, needle) -> None:
 
 
 def test_the_top_level_api_is_there_without_importing_torch_for_ltl() -> None:
-    import subprocess
-    import sys
-
     code = ("import sys, lotus, lotus.ltl; assert 'torch' not in sys.modules; "
             "assert callable(lotus.train) and callable(lotus.load)")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# --------------------------------------------------------------------------- labels (issue 34)
+
+
+def run_cli(cwd: Path, *argv: str) -> subprocess.CompletedProcess[str]:
+    """``python -m lotus.cli ...`` in a fresh process, in ``cwd``."""
+    return subprocess.run([sys.executable, "-m", "lotus.cli", *argv], cwd=cwd,
+                          capture_output=True, text=True, timeout=120, check=False)
+
+
+@pytest.mark.parametrize(("label", "token", "position"), [
+    ("A!", "'A!'", 0),
+    ("%%", "'%%'", 0),
+    ("1x", "'1x'", 0),
+    ("a b", "'a b'", 0),  # two propositions need a ','; read as one it would never match
+    ("a,b c", "'b c'", 2),
+    ("a,,b", "an empty name", 2),
+    ("a,", "an empty name", 2),
+    ("true", "'true'", 0),  # an operator name, not a proposition
+])
+def test_a_label_that_is_no_proposition_set_is_one_line(tmp_path: Path, label: str, token: str,
+                                                        position: int) -> None:
+    done = run_cli(tmp_path, "tasks", "progress", "F (a & F b)", "a", label, "b")
+    assert done.returncode == 2
+    assert done.stdout == ""  # checked before anything is progressed
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1, done.stderr
+    assert lines[0].startswith(f"lotus: error: label 2 {label!r}: {token} at position "
+                               f"{position} is not a proposition"), lines[0]
+    assert "joined by ','" in lines[0]
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+def test_a_label_of_several_propositions_is_joined_by_commas(capsys) -> None:
+    code, out, _ = run(capsys, "tasks", "progress", "F (a & b)", "a, b")
+    assert code == 0
+    assert "1: {a, b}" in out and out.rstrip().endswith("task satisfied")
+    code, out, _ = run(capsys, "tasks", "progress", "F (a & b)", "a,c", "-", "{}")
+    assert code == 0 and "3: {}" in out and "satisfied" not in out
+
+
+def test_dfa_props_are_checked_alike(tmp_path: Path) -> None:
+    done = run_cli(tmp_path, "tasks", "dfa", "F a", "--props", "a,b c")
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr.splitlines() == [
+        "lotus: error: --props 'a,b c': 'b c' at position 2 is not a proposition (a proposition "
+        "matches [a-z][a-z0-9_]* and is no operator name; several are joined by ',' as in a,b; "
+        "'-' is none)"]
+    assert list(tmp_path.iterdir()) == []
