@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -44,6 +42,7 @@ def _train_parser() -> argparse.ArgumentParser:
 
 def train_main(argv: Sequence[str]) -> int:
     from lotus.experiments.config import resolve
+    from lotus.experiments.json_out import dumps
     from lotus.experiments.train import train
 
     # Intermixed: overrides may come before, between or after the flags.
@@ -58,7 +57,7 @@ def train_main(argv: Sequence[str]) -> int:
     last = run.history[-1] if run.history else {}
     summary = {"run_dir": str(run.run_dir), "frames": run.frames, "updates": run.updates,
                **{k: last[k] for k in ("return", "success_rate", "fps") if k in last}}
-    print(json.dumps(summary))
+    print(dumps(summary))  # no finished episode: "return": null, not NaN
     return 0
 
 
@@ -94,6 +93,7 @@ def eval_main(argv: Sequence[str]) -> int:
     from lotus.api import load
     from lotus.experiments.config import _parse_scalar
     from lotus.experiments.factories import configure_torch
+    from lotus.experiments.json_out import dumps
 
     args = _eval_parser().parse_args(list(argv))
     if args.episodes <= 0:
@@ -119,7 +119,7 @@ def eval_main(argv: Sequence[str]) -> int:
     tasks = "".join(c if c.isalnum() or c in "_-" else "_" for c in result["tasks"])[:40]
     path = Path(args.json_path or Path(args.run_dir) / f"eval-{tasks}-s{args.seed}.json")
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=2) + "\n")
+    path.write_text(dumps(result, indent=2) + "\n")
     if args.record:
         from lotus.experiments.record import record
 
@@ -129,8 +129,7 @@ def eval_main(argv: Sequence[str]) -> int:
                    deterministic=args.deterministic)
         result["record"] = args.record
     result["json"] = str(path)
-    json.dump({k: v for k, v in result.items() if k != "records"}, sys.stdout, indent=2)
-    print()
+    print(dumps({k: v for k, v in result.items() if k != "records"}, indent=2))
     return 0
 
 

@@ -27,6 +27,7 @@ from typing import Any
 
 from lotus.experiments.checkpoint import CHECKPOINT, atomic_write_bytes
 from lotus.experiments.config import ConfigError
+from lotus.experiments.json_out import dumps
 from lotus.experiments.sweep_spec import RunSpec, SweepSpec
 
 RUN_RECORD = "run.json"
@@ -34,7 +35,7 @@ BACKENDS = ("local", "ray")
 
 
 def write_json(path: Path, data: Any) -> None:
-    atomic_write_bytes(path, (json.dumps(data, indent=2) + "\n").encode())
+    atomic_write_bytes(path, (dumps(data, indent=2) + "\n").encode())  # NaN as null
 
 
 def read_record(run_dir: Path) -> dict[str, Any] | None:
