@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -54,11 +55,22 @@ def train_main(argv: Sequence[str]) -> int:
         flags["log.progress"] = False
     cfg = resolve(args.config, args.overrides, **flags)
     run = train(cfg, resume=args.resume)
-    last = run.history[-1] if run.history else {}
     summary = {"run_dir": str(run.run_dir), "frames": run.frames, "updates": run.updates,
-               **{k: last[k] for k in ("return", "success_rate", "fps") if k in last}}
+               **_last_values(run.history, ("return", "success_rate", "fps"))}
     print(dumps(summary))  # no finished episode: "return": null, not NaN
     return 0
+
+
+def _last_values(history: list[dict[str, float]], keys: Sequence[str]) -> dict[str, float]:
+    """Each key's value in the last row of ``history`` that has one: a row whose update finished
+    no episode has no return (an empty cell), which the one before it does have. NaN (later
+    null) where no row has a value."""
+    out: dict[str, float] = {}
+    for key in keys:
+        values = [row[key] for row in history if key in row]
+        if values:
+            out[key] = next((v for v in reversed(values) if math.isfinite(v)), math.nan)
+    return out
 
 
 def _eval_parser() -> argparse.ArgumentParser:

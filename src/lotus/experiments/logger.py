@@ -1,7 +1,9 @@
 """Training logs: a CSV file, TensorBoard scalars and a terminal progress bar.
 
 One row per logged update. Resuming truncates rows past the checkpoint, so the CSV of a resumed run
-reads like the uninterrupted one (wall-clock columns aside).
+reads like the uninterrupted one (wall-clock columns aside). A value that does not exist (NaN) is
+an empty cell: the episode statistics of an update that finished no episode, a loss before
+learning starts.
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ ALGORITHM_COLUMNS = {
             "critic_grad_norm", "encoder_grad_norm", "actor_grad_norm", "gradient_steps"),
 }
 COLUMNS = COMMON_COLUMNS + ALGORITHM_COLUMNS["ppo"]
+# The means over the last ``window`` finished episodes.
+EPISODE_COLUMNS = ("return", "discounted_return", "success_rate", "episode_length")
 
 # LOTUS's add-on (lotus.representation.addon): weighted loss terms (rep_*), unweighted
 # losses (tlpg_loss, bisim_loss, dynamics_loss) and ϱ (task_std_*); TensorBoard group
@@ -101,10 +105,13 @@ class Logger:
         for e in episodes:
             self.recent.append((e.ret, float(e.success), float(e.length), e.discounted))
 
-    def episode_means(self) -> dict[str, float]:
-        if not self.recent:
-            return {"return": math.nan, "discounted_return": math.nan, "success_rate": math.nan,
-                    "episode_length": math.nan}
+    def episode_means(self, finished: int | None = None) -> dict[str, float]:
+        """The means of :data:`EPISODE_COLUMNS` over the window of recent episodes; all NaN
+        before the first episode, and for a row whose update finished none (``finished=0``):
+        the window is then the previous row's, and repeating its means drew flat segments in the
+        curves that are no data (SAC's short iterations often finish no episode)."""
+        if not self.recent or finished == 0:
+            return dict.fromkeys(EPISODE_COLUMNS, math.nan)
         n = len(self.recent)
         # Episodes resumed from a checkpoint that predates the discounted return are unknown
         # (NaN); the first known ones are the short episodes, so wait for half the window.
@@ -186,7 +193,8 @@ class Logger:
 
 def _fmt(value: Any) -> Any:
     if isinstance(value, float):
-        return f"{value:.6g}"
+        # NaN is an empty cell, as a column missing from a row is: "nan" is no value either.
+        return f"{value:.6g}" if not math.isnan(value) else ""
     return value
 
 

@@ -193,7 +193,8 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> R
             fps = (algo.global_step - frames_before) / took
             if algo.iterations % cfg.log.interval == 0:
                 row = {"update": algo.iterations, "frames": algo.global_step, "time": elapsed,
-                       "fps": fps, "episodes": len(episodes), **logger.episode_means(), **stats}
+                       "fps": fps, "episodes": len(episodes),
+                       **logger.episode_means(finished=len(episodes)), **stats}
                 logger.log(row)
             logger.progress(algo.global_step, fps)
             if algo.iterations % cfg.checkpoint_every == 0:

@@ -36,6 +36,16 @@ def panels_of(rows: list[dict[str, float]]) -> list[tuple[str, list[str], bool]]
     return panels
 
 
+def series(rows: list[dict[str, float]], xs: list[float],
+           column: str) -> tuple[list[float], list[float]]:
+    """``column`` against ``xs`` (one per row) at the rows that have a value: an empty cell (an
+    update that finished no episode, a loss before learning starts) is skipped, so the line
+    joins the logged points instead of breaking at every such row."""
+    kept = [(at, r[column]) for at, r in zip(xs, rows, strict=True)
+            if column in r and math.isfinite(r[column])]
+    return [at for at, _ in kept], [v for _, v in kept]
+
+
 def run_rows(run_dir: str | Path) -> list[dict[str, float]]:
     """The rows of a run's progress.csv; a folder without one, or one with no rows, is a
     ``FileNotFoundError`` / ``ValueError`` naming it."""
@@ -71,7 +81,7 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
                              squeeze=False)
     for ax, (title, chosen, log) in zip(axes[:, 0], panels, strict=True):
         for column in chosen:
-            ax.plot(frames, [r[column] for r in rows], label=column, linewidth=1.2)
+            ax.plot(*series(rows, frames, column), label=column, linewidth=1.2)
         if log:
             ax.set_yscale("log")
         ax.set_title(title, fontsize=10, loc="left")
@@ -145,11 +155,10 @@ def plot_runs(run_dirs: list[str | Path], columns: list[str], out: str | Path,
     for ax, column in zip(axes[:, 0], columns, strict=True):
         values = []
         for rows, label in zip(data, labels, strict=True):
-            points = [(at, r[column]) for at, r in zip(x_values(rows, x), rows, strict=True)
-                      if column in r and math.isfinite(r[column])]
-            if points:
-                ax.plot(*zip(*points, strict=True), label=label, linewidth=1.2)
-                values += [v for _, v in points]
+            xs, ys = series(rows, x_values(rows, x), column)
+            if ys:
+                ax.plot(xs, ys, label=label, linewidth=1.2)
+                values += ys
         scale = comparison_scale(column, values)
         if scale == "symlog":
             ax.set_yscale("symlog", linthresh=1.0)
