@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from lotus.ltl.analysis import cosafety_violation, propositions
-from lotus.ltl.formula import Formula, propositions_mask
+from lotus.ltl.formula import ID_BITS, Formula, propositions_mask
 from lotus.ltl.parser import parse
 from lotus.ltl.samplers import FixedTask, TaskSampler, make_sampler
 
@@ -20,15 +20,20 @@ _SAMPLER_NAME = re.compile(r"^[A-Z][A-Za-z]*_\d")
 _TASK_STREAM = 1
 
 TaskSpec = TaskSampler | Formula | str
+# Formula ids are below this (52-bit hashes): the "task" entry's space is Discrete(TASK_ID_BOUND).
+TASK_ID_BOUND = 1 << ID_BITS
 
 
 def task_id_space() -> spaces.Discrete:
-    """The space of an observation's "task" entry: a ``Formula.id`` (``formula_by_id``).
+    """The space of an observation's "task" entry: a ``Formula.id`` (``formula_by_id``),
+    ``Discrete(2**52)`` (``TASK_ID_BOUND``), int64.
 
-    Ids are 52-bit structural hashes, so the space fixes only the dtype (int64); it is an
-    index, not a category to one-hot encode.
+    Every id is a 52-bit structural hash (``lotus.ltl.formula.ID_BITS``): the space holds
+    exactly the ids there can be, and says so (it was ``Discrete(2**63 - 1)``, a bound no id
+    reaches). It is an index to look a formula up by, not a category to one-hot encode, and a
+    sample of it is an id no live formula need have.
     """
-    return spaces.Discrete(np.iinfo(np.int64).max)
+    return spaces.Discrete(TASK_ID_BOUND)
 
 
 def is_sampler_name(text: str) -> bool:

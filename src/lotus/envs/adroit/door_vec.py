@@ -95,7 +95,12 @@ class AdroitDoorVec:
         self._latch = int(model.jnt_qposadr[model.joint("latch").id])
         self._palm, self._handle = first.grasp_site_id, first.handle_site_id
         self._geom_part, self._geom_latch = _geom_parts(model)
-        self.single_observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float32)
+        # Finite only where the value is bounded: the door-open flag (the last entry, -1 or 1).
+        # Joint angles can pass their ranges (MuJoCo's limits are soft); positions have none.
+        low, high = np.full(OBS_SIZE, -np.inf), np.full(OBS_SIZE, np.inf)
+        low[-1], high[-1] = -1.0, 1.0
+        self.single_observation_space = spaces.Box(low.astype(np.float32),
+                                                   high.astype(np.float32), dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, (ACTION_SIZE,), dtype=np.float32)
         n = num_envs
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]

@@ -45,6 +45,7 @@ METADATA: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 20}
 FRAME_SKIP = 5
 EPISODE_LENGTH = 250
 OBS_SIZE = 47
+ELAPSED = 39  # the observation's elapsed fraction of the episode
 INIT_JITTER = 0.02
 _ARM = len(HAND_PARTS)  # the geom_part value of the forearm and wrist
 _SITE = int(mujoco.mjtObj.mjOBJ_SITE)
@@ -112,7 +113,13 @@ class DexArtVec:
         self._ctrl_mean = (high + low) / 2
         self._ctrl_half = (high - low) / 2
         self._start_qpos = _rest_pose(model, self._ctrl_mean)
-        self.single_observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float32)
+        # Finite only where the value is bounded: the elapsed fraction in [0, 1]. Joint
+        # positions and the part's progress can pass their ranges (MuJoCo's limits are soft),
+        # and velocities and positions have no bound to give.
+        low, high = np.full(OBS_SIZE, -np.inf), np.full(OBS_SIZE, np.inf)
+        low[ELAPSED], high[ELAPSED] = 0.0, 1.0
+        self.single_observation_space = spaces.Box(low.astype(np.float32),
+                                                   high.astype(np.float32), dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, (model.nu,), dtype=np.float32)
 
         n = num_envs
@@ -317,7 +324,7 @@ class DexArtVec:
             obs[30:33] = velocity[3:]
             obs[33:36] = velocity[:3]
             obs[36:39] = palm
-            obs[39] = self.steps[i] / self.episode_length
+            obs[ELAPSED] = self.steps[i] / self.episode_length
             obs[40:43] = handle
             obs[43:46] = handle - palm
             obs[46] = progress

@@ -53,8 +53,13 @@ class ZoneVec:
         self.no_label = len(self.propositions)
         self.zone_colour = cfg.zone_colour_index
         lidar_size = len(self.propositions) * cfg.lidar_bins
-        low = np.concatenate([np.full(SENSOR_SIZE, -np.inf), np.zeros(lidar_size)])
-        high = np.concatenate([np.full(SENSOR_SIZE, np.inf), np.ones(lidar_size)])
+        # Finite where the value is bounded: the lidar in [0, 1], and the magnetometer (the last
+        # 3 sensors), the world's field in the robot's frame, within ±|B| (a hair more for
+        # rounding). The accelerometer, velocimeter and gyro have no bound to give.
+        field = float(np.linalg.norm(self.model.opt.magnetic)) * (1 + 1e-6)
+        sensor_bound = np.concatenate([np.full(SENSOR_SIZE - 3, np.inf), np.full(3, field)])
+        low = np.concatenate([-sensor_bound, np.zeros(lidar_size)])
+        high = np.concatenate([sensor_bound, np.ones(lidar_size)])
         self.single_observation_space = spaces.Box(low.astype(np.float32),
                                                    high.astype(np.float32), dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, (self.model.nu,), dtype=np.float32)
