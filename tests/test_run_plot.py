@@ -81,3 +81,14 @@ def test_the_episodes_axis_counts_the_episodes_ended_so_far(lotus_run, tmp_path)
     assert main(["plot", str(lotus_run), "--columns", "return", "--x", "episodes",
                  "--out", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_ppo_s_reward_divisor_is_a_learned_scale(tmp_path):
+    out = tmp_path / "run"
+    train(Config.from_dict({
+        "env": {"name": "bootcamp", "tasks": "!b U a", "num_envs": 4}, "encoder": {"name": "none"},
+        "ppo": {"num_steps": 16, "batch_size": 32, "epochs": 1, "norm_reward": True},
+        "frames": 128, "threads": 1, "out": str(out),
+        "log": {"progress": False, "tensorboard": False}}))
+    panels = {title: columns for title, columns, _ in panels_of(read_csv(out / "progress.csv"))}
+    assert "reward_scale_std" in panels["learned scales"]

@@ -4,8 +4,8 @@ trusting a result (``lotus plot RUN``); or several runs side by side, one panel 
 
 Four panels against frames: the episode statistics (success rate, return), every loss column,
 every gradient norm (log scale), and the learned scales (the action entropy, SAC's temperature α,
-LOTUS's ϱ and ‖ψ̂‖). Columns a run does not log are left out, so the same figure serves PPO, SAC
-and every encoder.
+LOTUS's ϱ and ‖ψ̂‖, PPO's reward divisor under ``ppo.norm_reward``). Columns a run does not log
+are left out, so the same figure serves PPO, SAC and every encoder.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ PANELS = (
     ("episodes", lambda c: c in ("success_rate", "return", "discounted_return"), False),
     ("losses", lambda c: c == "loss" or c.endswith("_loss") or c.startswith("rep_"), False),
     ("gradient norms", lambda c: "grad_norm" in c, True),
-    ("learned scales", lambda c: c in ("entropy", "alpha", "psi_norm")
+    ("learned scales", lambda c: c in ("entropy", "alpha", "psi_norm", "reward_scale_std")
      or c.startswith("task_std_"), False),
 )
 
