@@ -12,7 +12,8 @@ Without ``import lotus``, Gymnasium's module prefix imports it first::
 
 The factories and their keyword arguments are described in :mod:`lotus.envs.registration`
 (LetterWorld, LTL bootcamp), :mod:`lotus.envs.zones.registration` (ZoneEnv) and
-:mod:`lotus.envs.dexart.registration` (the DexArt-like Toilet, Trashcan, Faucet, Dispenser),
+:mod:`lotus.envs.dexart.registration` (the DexArt-like Toilet, Trashcan, Faucet, Dispenser
+and their multi-task ``-Multi-v0`` envs),
 :mod:`lotus.envs.adroit.registration` (gymnasium-robotics' AdroitHandDoor as a TL-MDP)
 and :mod:`lotus.envs.robosuite.registration` (Stack, Cleanup, NutAssembly, PegInsertion;
 robosuite is the optional extra ``lotus-rl[robosuite]``).
@@ -46,6 +47,12 @@ ZONE_ENV_IDS: dict[str, dict[str, str]] = {
 DEXART_ENV_IDS: dict[str, dict[str, str]] = {
     f"lotus/{name.capitalize()}-v0": {"entry_point": f"{_DEXART}:make_{name}_task",
                                       "vector_entry_point": f"{_DEXART}:make_{name}_task_vec"}
+    for name in ("toilet", "trashcan", "faucet", "dispenser")
+} | {
+    # The multi-task benchmark: a task drawn per episode from Articulated_3 (docs/dexart.md).
+    f"lotus/{name.capitalize()}-Multi-v0": {
+        "entry_point": f"{_DEXART}:make_{name}_multi_task",
+        "vector_entry_point": f"{_DEXART}:make_{name}_multi_task_vec"}
     for name in ("toilet", "trashcan", "faucet", "dispenser")
 }
 # gymnasium-robotics' AdroitHandDoor with our labels (imported when an env is made).

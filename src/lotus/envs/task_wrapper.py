@@ -9,6 +9,9 @@ state, and the reward is the paper's eq. 1:
 
 An env whose dense reward pays every step may say what finishing early forfeits
 (``early_end_bonus()``, DexArt's early-success bonus); it is added on success.
+``progress_shaping=c`` adds potential-based shaping on the task's progress to every step
+(:mod:`lotus.envs.shaping`; off by default). The shaping reads the env's ``label_sets`` (the
+labels it can produce); an env without them cannot be shaped.
 
 The label of the start state is not used (LTL2Action's convention; LetterWorld starts on an
 empty cell). A truncation of the inner env (its timeout) stays a truncation and sets
@@ -28,6 +31,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from lotus.envs.shaping import ProgressShaping
 from lotus.envs.tasks import (
     TaskChecker,
     TaskSpec,
@@ -58,6 +62,8 @@ class TaskWrapper(gym.Wrapper):
         propositions: the propositions the env can label; default ``env.propositions``.
         task_reward: r_φ of eq. 1.
         timeout_terminal: report the env's truncation (timeout) as a termination.
+        progress_shaping: c of the shaping on the task's progress; 0 (default) is none.
+        shaping_gamma: its γ, the agent's discount.
 
     ``reset(options={"task": formula})`` poses a given task for one episode. A task the env
     cannot pose raises :class:`~lotus.envs.tasks.UnsupportedTaskError` at reset.
@@ -65,7 +71,8 @@ class TaskWrapper(gym.Wrapper):
 
     def __init__(self, env: gym.Env, task: TaskSpec, *, labelling: Labelling | None = None,
                  propositions: Sequence[str] | None = None, task_reward: float = 1.0,
-                 timeout_terminal: bool = False) -> None:
+                 timeout_terminal: bool = False, progress_shaping: float = 0.0,
+                 shaping_gamma: float = 0.99) -> None:
         super().__init__(env)
         if propositions is None:
             propositions = getattr(env.unwrapped, "propositions", None)
@@ -86,6 +93,15 @@ class TaskWrapper(gym.Wrapper):
         self._task_rng: np.random.Generator | None = None
         self.formula: Formula | None = None
         self.episode_task: Formula | None = None
+        self._shaping: ProgressShaping | None = None
+        if progress_shaping != 0.0:
+            label_sets = getattr(env.unwrapped, "label_sets", None) or getattr(
+                getattr(env.unwrapped, "world", None), "label_sets", None)
+            if label_sets is None:
+                raise TypeError(f"progress_shaping: {env_name(env.unwrapped)} has no world "
+                                "with label_sets (the labels it can produce) to search over")
+            self._shaping = ProgressShaping(label_sets, progress_shaping, shaping_gamma)
+        self._potential = self._false_potential = 0.0
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -99,6 +115,8 @@ class TaskWrapper(gym.Wrapper):
         else:
             task = self.sampler.sample(self._task_rng)
         self.formula = self.episode_task = self._check(task)
+        if self._shaping is not None:
+            self._false_potential, self._potential = self._shaping.start(self.formula)
         info = {**info, "formula": self.formula, "label": frozenset(),
                 "success": False, "violation": False, "timeout": False}
         return self._observation(obs), info
@@ -112,6 +130,10 @@ class TaskWrapper(gym.Wrapper):
         success = self.formula is TRUE
         violation = self.formula is FALSE
         reward = float(reward) + self.task_reward * (success - violation)
+        if self._shaping is not None:
+            after = self._shaping.potential(self.formula, self._false_potential)
+            reward += self._shaping.reward(self._potential, after)
+            self._potential = after
         if success:  # what finishing early forfeits, where the env pays a dense reward
             bonus = getattr(self.env.unwrapped, "early_end_bonus", None)
             reward += 0.0 if bonus is None else bonus()

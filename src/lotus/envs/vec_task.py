@@ -23,6 +23,8 @@ Contract (PPO and the evaluators are written against it):
   ``observation_space``, ``action_space``, ``propositions``, ``label_sets``, ``sampler``.
 
 Reward and termination follow eq. 1 as in the single wrapper (see :mod:`lotus.envs.task_wrapper`).
+``progress_shaping=c`` adds potential-based shaping on the task's progress to every step's reward
+(:mod:`lotus.envs.shaping`; off by default, and then nothing of it runs).
 With ``task=None`` nothing is asked: every episode's task is ``true``, no task reward is paid and
 episodes end only where the world ends them (standard benchmarks on the env's own reward).
 """
@@ -39,6 +41,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from lotus.envs.progression_table import ProgressionTable
+from lotus.envs.shaping import ProgressShaping
 from lotus.envs.tasks import TaskChecker, TaskSpec, as_sampler, task_id_space, task_rng
 from lotus.ltl.formula import TRUE, Formula
 
@@ -76,10 +79,14 @@ class VecTaskEnv(VectorEnv):
         task_reward: r_φ of eq. 1.
         timeout_terminal: report the world's timeout as a termination instead of a truncation.
         max_cached_formulas: size of the progression table before it is compacted.
+        progress_shaping: c of the shaping ``c · (γ · Φ(φ') − Φ(φ))`` on the task's progress
+            (:mod:`lotus.envs.shaping`); 0 (the default) is none.
+        shaping_gamma: its γ, the agent's discount.
     """
 
     def __init__(self, world: BatchedWorld, task: TaskSpec | None, *, task_reward: float = 1.0,
-                 timeout_terminal: bool = False, max_cached_formulas: int = 1 << 16) -> None:
+                 timeout_terminal: bool = False, max_cached_formulas: int = 1 << 16,
+                 progress_shaping: float = 0.0, shaping_gamma: float = 0.99) -> None:
         self.world = world
         self.num_envs = world.num_envs
         self.propositions = tuple(world.propositions)
@@ -109,6 +116,13 @@ class VecTaskEnv(VectorEnv):
         self._episode_formulas: list[Formula | None] = [None] * n
         self._ended: list[Formula | None] = []  # start tasks of the episodes the last step ended
         self._all = np.arange(n, dtype=np.int64)
+        self._shaping: ProgressShaping | None = None
+        if progress_shaping != 0.0:
+            if task is None:
+                raise ValueError("progress_shaping needs a task to shape on; task is None")
+            self._shaping = ProgressShaping(world.label_sets, progress_shaping, shaping_gamma)
+        self._potential = np.zeros(n)  # Φ of each env's task now (with shaping only)
+        self._false_potential = np.zeros(n)  # Φ of FALSE in each env's episode
 
     def reset(self, *, seed: int | Sequence[int] | None = None,
               options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict]:
@@ -143,6 +157,8 @@ class VecTaskEnv(VectorEnv):
         if self.sampler is None:  # no task: `true` is never an outcome
             outcome = np.zeros_like(outcome)
         reward = (env_reward + self.task_reward * outcome).astype(np.float32, copy=False)
+        if self._shaping is not None:
+            reward += self._shape(state)
         success = outcome > 0
         if self._early_end_bonus is not None and success.any():
             won = np.flatnonzero(success)
@@ -196,6 +212,9 @@ class VecTaskEnv(VectorEnv):
         else:
             tasks = [self._check(self.sampler.sample(rngs[i])) for i in index.tolist()]
         self._state[index] = [self._table.state(f) for f in tasks]
+        if self._shaping is not None:
+            for i, f in zip(index.tolist(), tasks, strict=True):
+                self._false_potential[i], self._potential[i] = self._shaping.start(f)
         self._episode_task[index] = [f.id for f in tasks]
         for i, f in zip(index.tolist(), tasks, strict=True):
             self._episode_formulas[i] = f
@@ -208,8 +227,22 @@ class VecTaskEnv(VectorEnv):
         state.setdefault("_ended", [])  # checkpoints from before it existed
         # Checkpoints from before the early-success bonus: read it from the world, as __init__.
         state.setdefault("_early_end_bonus", getattr(state["world"], "early_end_bonus", None))
+        n = state["num_envs"]  # checkpoints from before the progress shaping: none
+        for key, value in (("_shaping", None), ("_potential", np.zeros(n)),
+                           ("_false_potential", np.zeros(n))):
+            state.setdefault(key, value)
         self.__dict__.update(state)
         self._episode_task[:] = [-1 if f is None else f.id for f in self._episode_formulas]
+
+    def _shape(self, state: np.ndarray) -> np.ndarray:
+        """The shaping of this step, float32 ``[N]``; moves each env's potential on."""
+        shaping = self._shaping
+        after = np.array([shaping.potential(self._table.formula(s), floor)
+                          for s, floor in zip(state.tolist(), self._false_potential.tolist(),
+                                              strict=True)])
+        shaped = shaping.coef * (shaping.gamma * after - self._potential)
+        self._potential = after  # an env reset below starts from its new task's potential
+        return shaped.astype(np.float32)
 
     def _observation(self) -> dict[str, np.ndarray]:
         return {"obs": self.world.observe(), "task": self._table.ids[self._state]}

@@ -479,6 +479,14 @@ ENV_PRESETS: dict[str, dict[str, Any]] = {
                "ppo": DEXART_PPO},
     "dispenser": {"env": {"tasks": "F (pump_approached & F (pump_grasped & F pump_pressed))"},
                   "ppo": DEXART_PPO},
+    # The multi-task benchmark (docs/dexart.md): a task drawn per episode from Articulated_3
+    # (lotus.envs.dexart.labels.MULTI_TASKS), DexArt's PPO with its normalisation, and the
+    # potential-based shaping on the task's progress (lotus.envs.shaping) at c = 0.5; its γ is
+    # the algorithm's discount (lotus.experiments.factories.make_env passes it).
+    **{f"{category}_multi": {"env": {"tasks": "Articulated_3",
+                                     "options": {"progress_shaping": 0.5}},
+                             "ppo": DEXART_PPO}
+       for category in ("toilet", "trashcan", "faucet", "dispenser")},
     # gymnasium-robotics' AdroitHandDoor (lotus.envs.adroit.labels.TASK, written out likewise).
     "adroit_door": {"env": {"tasks": "F (handle_reached & F (latch_turned & F door_open))"},
                     "ppo": DEXART_PPO},

@@ -66,6 +66,16 @@ def _env_factories(batched: bool = True) -> dict[str, Any]:
             **adroit_factories(batched), **robosuite_factories(batched)}
 
 
+def _env_options(cfg: Config, overrides: dict[str, Any]) -> dict[str, Any]:
+    """The factory's options: ``env.options`` and ``overrides``. With ``progress_shaping``
+    and no ``shaping_gamma``, the shaping's γ is the algorithm's discount, which its policy
+    invariance needs (lotus.envs.shaping)."""
+    options = {**cfg.env.options, **overrides}
+    if options.get("progress_shaping") and "shaping_gamma" not in options:
+        options["shaping_gamma"] = cfg.gamma
+    return options
+
+
 def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,
              num_envs: int | None = None, **overrides: Any):
     """The batched task environment of ``cfg.env`` (``tasks``/``num_envs``/options override it).
@@ -78,7 +88,7 @@ def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,
     import gymnasium as gym
 
     factories = _env_factories()
-    options = {**cfg.env.options, **overrides}
+    options = _env_options(cfg, overrides)
     n = num_envs or cfg.env.num_envs
     task = tasks or cfg.env.tasks
     if is_own_env(cfg.env.name):
@@ -151,7 +161,7 @@ def make_single_env(cfg: Config, tasks: str | None = None, **overrides: Any):
     import gymnasium as gym
 
     factories = _env_factories(batched=False)
-    options = {**cfg.env.options, **overrides}
+    options = _env_options(cfg, overrides)
     task = tasks or cfg.env.tasks
     if cfg.env.name in factories:
         return factories[cfg.env.name](task, **options)

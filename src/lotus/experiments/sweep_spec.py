@@ -17,8 +17,10 @@ Splits are the names of ``lotus.ltl.splits`` for the environment and task type; 
 type lacks (``long`` for avoidance) is skipped for it. The DexArt-like categories (``toilet``,
 ``trashcan``, ``faucet``, ``dispenser``) generalise over object instances instead of tasks: their
 one task type is the category itself (its three-stage task), and their splits are ``seen`` and
-``unseen``, the env option ``objects`` (``INSTANCE_SPLITS``). Every key is checked when the file
-is read: a typo is a ``ConfigError`` naming the key, not a failure an hour into the sweep.
+``unseen``, the env option ``objects`` (``INSTANCE_SPLITS``); so are the multi-task ones
+(``toilet_multi`` ...), whose task is their preset's sampler, ``Articulated_3``. Every key is
+checked when the file is read: a typo is a ``ConfigError`` naming the key, not a failure an
+hour into the sweep.
 """
 
 from __future__ import annotations
@@ -39,10 +41,12 @@ from lotus.ltl.splits import TASK_TYPES, splits
 
 DEFAULT_VARIANT = "default"
 # Environments whose evaluation splits are sets of object instances (env options), not task
-# samplers: the category is the task type, the task is its preset's formula.
+# samplers: the category is the task type, the task is its preset's (a formula, or the
+# multi-task envs' sampler).
 INSTANCE_SPLITS: dict[str, dict[str, dict[str, Any]]] = {
     category: {split: {"objects": split} for split in ("seen", "unseen", "unseen_scale")}
-    for category in ("toilet", "trashcan", "faucet", "dispenser")}
+    for category in ("toilet", "trashcan", "faucet", "dispenser", "toilet_multi",
+                     "trashcan_multi", "faucet_multi", "dispenser_multi")}
 _KEYS = ("name", "env", "encoders", "task_types", "seeds", "frames", "base", "variants", "eval",
          "cpus_per_run")
 _EVAL_KEYS = ("episodes", "seed", "splits", "num_envs")

@@ -13,6 +13,10 @@ Families (the numbers are inclusive ranges, drawn uniformly):
 - ``ReachAvoidCurriculum_a_b``: DeepLTL's curriculum, reach-avoid sequences (``Until`` with one
   conjunct) whose depth grows from ``a`` to ``b`` as the training loop reports success
   (:class:`ReachAvoidCurriculum`).
+- ``Articulated_k``: one of ``k`` (1..3) mutually exclusive articulated-object tasks, drawn
+  uniformly per episode (:class:`ArticulatedSampler`, the DexArt-like ``*-Multi-v0`` envs):
+  open; touch and withdraw; approach and withdraw. Its propositions are, in this order, the
+  part approached, grasped, opened (or turned, pressed) and the hand away.
 - ``X_OR_Y[_OR_...]``: as LTL2Action, one formula: a sample of each part joined by ``|``.
 - ``X_MIX_Y[_MIX_...]``: each sample comes from one of the parts, chosen uniformly (to train on
   several families at once). ``_OR_`` binds tighter: ``A_OR_B_MIX_C`` mixes ``A | B`` with ``C``.
@@ -228,6 +232,61 @@ class LongTaskSampler(EventuallySampler):
                          name=f"Long_{min_goals}_{max_goals}")
 
 
+ARTICULATED_TASKS: tuple[str, ...] = ("open", "touch_and_withdraw", "approach_and_withdraw")
+
+
+def articulated_tasks(approached: str, grasped: str, opened: str, away: str
+                      ) -> tuple[Formula, ...]:
+    """The three tasks of :class:`ArticulatedSampler`, in :data:`ARTICULATED_TASKS` order.
+
+    Each is decided by what happens from the episode's FIRST approach on (``!a U (a & ...)``
+    commits to it: a later approach opens no new branch), so that no label sequence satisfies
+    two of them (``tests/test_dexart_multi.py`` checks every sequence over every label):
+
+    - open: ``!a U (a & (!w U (g & (!w U o))))``: from the first approach, grasp and open
+      without ever withdrawing;
+    - touch and withdraw: ``!a U (a & ((!w & !o) U (g & (!o U (w & !o)))))``: from the first
+      approach, grasp before withdrawing, never open, then withdraw;
+    - approach and withdraw: ``!a U (a & (!g U (w & !g)))``: from the first approach, withdraw
+      without grasping.
+
+    Without the commitment (``F (a & F (g & F o))``, ``!o U (g & (!o U w))``,
+    ``!g U (a & (!g U w))``) one sequence satisfies all three: approach, withdraw, come back and
+    grasp, withdraw, come back, grasp and open.
+    """
+    a, g, o, w = (prop(p) for p in (approached, grasped, opened, away))
+    first = Not(a)  # before the first approach anything goes; at it, the branch is chosen
+    open_task = Until(first, And(a, Until(Not(w), And(g, Until(Not(w), o)))))
+    touch = Until(first, And(a, Until(And(Not(w), Not(o)),
+                                      And(g, Until(Not(o), And(w, Not(o)))))))
+    approach = Until(first, And(a, Until(Not(g), And(w, Not(g)))))
+    return open_task, touch, approach
+
+
+class ArticulatedSampler(TaskSampler):
+    """``Articulated_k``: one of the first ``k`` of :func:`articulated_tasks`, uniformly.
+
+    The propositions are the roles, in order: the part approached, grasped, opened (turned,
+    pressed), and the hand away from it. No label sequence satisfies two of the tasks, so a
+    policy that does not read the task succeeds on at most one of them in any episode: its
+    success averaged over the k tasks is at most 1/k.
+    """
+
+    def __init__(self, propositions: Sequence[str], k: int) -> None:
+        name = f"Articulated_{k}"
+        super().__init__(propositions, name)
+        if not 1 <= k <= len(ARTICULATED_TASKS):
+            raise ValueError(f"{name}: k must be in [1, {len(ARTICULATED_TASKS)}], got {k}")
+        if len(self.propositions) != 4:
+            raise ValueError(
+                f"{name} needs exactly 4 propositions, in the order (approached, grasped, "
+                f"opened, away), e.g. the *-Multi-v0 envs' ones; got {list(self.propositions)}")
+        self.tasks: tuple[Formula, ...] = articulated_tasks(*self.propositions)[:k]
+
+    def sample(self, rng: np.random.Generator) -> Formula:
+        return self.tasks[int(rng.integers(len(self.tasks)))]
+
+
 class _Combination(TaskSampler):
     separator = ""
 
@@ -329,6 +388,11 @@ FAMILIES: dict[str, Family] = {
         Family("Long", (("a_b", "one partially-ordered sequence of a..b sub-goals"),
                         ("n", "one partially-ordered sequence of exactly n sub-goals")),
                LongTaskSampler),
+        Family("Articulated",
+               (("k", "one of k (1..3) exclusive articulated-object tasks: open; touch and "
+                      "withdraw; approach and withdraw (propositions: approached, grasped, "
+                      "opened, away)"),),
+               ArticulatedSampler),
         Family("ReachAvoidCurriculum",
                (("a_b", "DeepLTL's curriculum: reach-avoid sequences, depth a..a+stage, the "
                         "stage advancing at 0.95 success"),),

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from lotus.envs.dexart.dexart_vec import METADATA, DexArtVec
+from lotus.envs.dexart.dexart_vec import METADATA, DexArtMultiVec, DexArtVec
 from lotus.envs.dexart.objects import ObjectInstance
 from lotus.envs.worlds import BatchOfOneEnv
 
@@ -50,3 +50,10 @@ class DexArtEnv(BatchOfOneEnv):
         """Put the object joint at ``value`` at rest; returns the new observation."""
         self.world.set_joint(0, value)
         return self.world.observe()[0]
+
+
+class DexArtMultiEnv(DexArtEnv):
+    """One env of the multi-task world (:class:`DexArtMultiVec`: ``hand_away`` labelled, the
+    reaching term until the first approach as the dense reward, no early-success bonus)."""
+
+    world_type = DexArtMultiVec

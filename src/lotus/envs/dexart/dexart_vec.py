@@ -188,8 +188,7 @@ class DexArtVec:
             mujoco.mj_step(m, d, FRAME_SKIP)
         self.steps += 1
         self._measure()
-        reward = lab.dense_reward(self.distance, self.touching, self.progress,
-                                  self.arm_contact, self.speed_sq)
+        reward = self._dense_reward()
         if self.dense_weight != 1.0:
             reward = (reward * self.dense_weight).astype(np.float32)
         truncated = self.steps >= self.episode_length
@@ -334,8 +333,47 @@ class DexArtVec:
             self.arm_contact[i] = arm
             self.speed_sq[i] = float(speeds @ speeds)
         sel = slice(None) if index is None else index
-        labels[sel] = lab.label_ids(self.distance[sel], self.touching[sel], self.progress[sel])
+        labels[sel] = self._label_ids(self.distance[sel], self.touching[sel],
+                                      self.progress[sel])
         self.labels = labels
+
+    # What the multi-task world (DexArtMultiVec) labels and pays instead.
+    _label_ids = staticmethod(lab.label_ids)
+
+    def _dense_reward(self) -> np.ndarray:
+        """R̃ of the step just measured, before its weight."""
+        return lab.dense_reward(self.distance, self.touching, self.progress, self.arm_contact,
+                                self.speed_sq)
+
+
+class DexArtMultiVec(DexArtVec):
+    """The world of the multi-task envs (``lotus/<Category>-Multi-v0``, docs/dexart.md): a
+    :class:`DexArtVec` that labels ``hand_away`` too (:func:`lab.multi_propositions`, 12 label
+    ids, :func:`lab.multi_label_sets`) and pays :func:`lab.multi_reward` (the reaching term
+    until the episode's first approach, and the penalties) instead of the staged R̃; no
+    early-success bonus. Arguments as :class:`DexArtVec`'s, without ``success_bonus``.
+    """
+
+    _label_ids = staticmethod(lab.multi_label_ids)
+
+    def __init__(self, num_envs: int, render_mode: str | None = None, **options: Any) -> None:
+        if "success_bonus" in options:
+            raise TypeError("DexArtMultiVec has no early-success bonus (its dense reward's best "
+                            "step is 0); drop success_bonus")
+        super().__init__(num_envs, render_mode, success_bonus=False, **options)
+        self.propositions = lab.multi_propositions(self.category)
+        self.label_sets = lab.multi_label_sets(self.category)
+        self.reached = np.zeros(num_envs, dtype=bool)  # approached at some step this episode
+
+    def reset_envs(self, index: np.ndarray | Sequence[int],
+                   seeds: Sequence[int | None] | None = None) -> None:
+        super().reset_envs(index, seeds)
+        # As the TL-MDP ignores the start state's label, only steps count as approaching.
+        self.reached[np.asarray(index, dtype=np.int64)] = False
+
+    def _dense_reward(self) -> np.ndarray:
+        self.reached |= self.distance <= lab.APPROACH_DISTANCE
+        return lab.multi_reward(self.distance, self.reached, self.arm_contact, self.speed_sq)
 
 
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION

@@ -22,6 +22,14 @@ it with these labels through :mod:`lotus.ltl` like any other env's.
 
 Label ids are bit masks: bit 0 approached, bit 1 grasped, bit 2 opened; ``label_sets(category)``
 gives the propositions of every id.
+
+**The multi-task envs** (``lotus/<Category>-Multi-v0``, docs/dexart.md) label a fourth
+proposition, ``hand_away``: the palm centre is at least ``AWAY_DISTANCE`` = 0.20 m from the
+handle site (twice the approach ball, and about where DexArt's reaching stage ends). It never
+holds with ``approached`` (≤ 0.10 m), so their label ids number only the 12 label sets that can
+occur (``multi_label_sets``): the distance search of the progress shaping
+(:mod:`lotus.envs.shaping`) then never counts a step no hand can take. Their reward is
+``multi_reward``: only what every task of ``Articulated_3`` wants.
 """
 
 from __future__ import annotations
@@ -34,6 +42,10 @@ APPROACH_DISTANCE = 0.10  # m, palm centre to handle site
 GRASP_MIN_PARTS = 2  # distinct hand parts (palm, ff, mf, rf, lf, th) touching the movable part
 
 APPROACHED, GRASPED, OPENED = 1, 2, 4  # label id bits
+AWAY_DISTANCE = 0.20  # m, palm centre to handle site: hand_away of the multi-task envs
+AWAY = "hand_away"
+MULTI_AWAY = 8  # multi-task label ids: 8 + (grasped + 2 * opened) when away, else the bit mask
+MULTI_TASKS = "Articulated_3"  # the multi-task envs' sampler (lotus.ltl.samplers)
 
 # The dense reward R̃ (DexArt's staged shape, our weights; see dense_reward).
 REACH_WEIGHT = 0.1
@@ -102,3 +114,51 @@ def dense_reward(distance: np.ndarray, touching: np.ndarray, progress: np.ndarra
     penalty = ARM_CONTACT_PENALTY * np.asarray(arm_contact, dtype=np.float64) \
         + VELOCITY_PENALTY * np.asarray(speed_sq, dtype=np.float64)
     return (staged - penalty).astype(np.float32)
+
+
+# --------------------------------------------------------------------------- multi-task envs
+
+
+def multi_propositions(category: str) -> tuple[str, str, str, str]:
+    """``(approached, grasped, opened, hand_away)`` of ``category``'s multi-task env: the roles
+    of the ``Articulated_k`` sampler, in its order."""
+    return (*propositions(category), AWAY)
+
+
+def multi_label_sets(category: str) -> tuple[frozenset[str], ...]:
+    """Multi-task label id -> propositions: ids 0-7 as :func:`label_sets` (hand not away),
+    8-11 ``hand_away`` with grasped (bit 0) and opened (bit 1); ``approached`` and
+    ``hand_away`` never hold together, so no id has both."""
+    _, g, o = propositions(category)
+    away = tuple(frozenset({AWAY} | ({g} if k & 1 else set()) | ({o} if k & 2 else set()))
+                 for k in range(4))
+    return label_sets(category) + away
+
+
+def multi_label_ids(distance: np.ndarray, touching: np.ndarray,
+                    progress: np.ndarray) -> np.ndarray:
+    """Multi-task label ids (:func:`multi_label_sets`) from what :func:`label_ids` reads."""
+    ids = label_ids(distance, touching, progress)
+    # Away is beyond the approach ball, so an away id's mask has no APPROACHED bit to drop.
+    return np.where(np.asarray(distance) >= AWAY_DISTANCE, MULTI_AWAY + ids // 2, ids)
+
+
+def multi_reward(distance: np.ndarray, reached: np.ndarray, arm_contact: np.ndarray,
+                 speed_sq: np.ndarray) -> np.ndarray:
+    """The multi-task envs' dense reward, float32 ``[N]``: only what all three tasks of
+    ``Articulated_3`` want, since each of them begins with the first approach.
+
+    - ``-0.1 * min(distance, 0.5)`` until the episode's first approach (``reached``: some step
+      of the episode, this one included, was within the approach ball), 0 from then on: paying
+      for closeness after it would fight the withdrawing tasks;
+    - no grasp bonus and no joint progress (they pay for opening, which two of the three
+      tasks forbid), hence no early-success bonus either (R̃'s best step is 0);
+    - the arm-contact (0.1) and joint-speed (1e-4 × Σ q̇², clipped) penalties of
+      :func:`dense_reward`: no task wants the forearm on the object or a flailing hand.
+    """
+    reach = np.where(np.asarray(reached, dtype=bool), 0.0,
+                     -REACH_WEIGHT * np.minimum(np.asarray(distance, dtype=np.float64),
+                                                REACH_CLIP))
+    penalty = ARM_CONTACT_PENALTY * np.asarray(arm_contact, dtype=np.float64) \
+        + VELOCITY_PENALTY * np.asarray(speed_sq, dtype=np.float64)
+    return (reach - penalty).astype(np.float32)

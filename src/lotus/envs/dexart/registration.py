@@ -1,11 +1,15 @@
 """DexArt-like factories and Gymnasium ids; importing this module does not import MuJoCo.
 
-========================  ======================================================
-``lotus/Toilet-v0``       the toilet-like lid as a TL-MDP (single; batched with
-``lotus/Trashcan-v0``     ``gymnasium.make_vec(..., vectorization_mode=
-``lotus/Faucet-v0``       "vector_entry_point")``, a
-``lotus/Dispenser-v0``    :class:`~lotus.envs.vec_task.VecTaskEnv`)
-========================  ======================================================
+============================  ==================================================
+``lotus/Toilet-v0``           the toilet-like lid as a TL-MDP (single; batched with
+``lotus/Trashcan-v0``         ``gymnasium.make_vec(..., vectorization_mode=
+``lotus/Faucet-v0``           "vector_entry_point")``, a
+``lotus/Dispenser-v0``        :class:`~lotus.envs.vec_task.VecTaskEnv`)
+``lotus/Toilet-Multi-v0``     the multi-task benchmark: one of three exclusive
+``lotus/Trashcan-Multi-v0``   tasks drawn per episode (``Articulated_3``: open;
+``lotus/Faucet-Multi-v0``     touch and withdraw; approach and withdraw),
+``lotus/Dispenser-Multi-v0``  ``hand_away`` labelled, the reaching term as R̃
+============================  ==================================================
 
 Keyword arguments: ``task`` (default the category's three-stage task, e.g.
 ``F (lid_approached & F (lid_grasped & F lid_opened))``; any sampler, formula or formula text
@@ -16,8 +20,12 @@ over its propositions), ``objects`` (``"seen"`` or ``"unseen"``), ``instance``, 
     envs = gymnasium.make_vec("lotus/Faucet-v0", num_envs=8,
                               vectorization_mode="vector_entry_point")
 
-The training config names them ``toilet``, ``trashcan``, ``faucet``, ``dispenser``
-(``lotus train --env toilet``; :data:`FACTORIES`, :data:`VEC_FACTORIES`).
+The multi-task envs take ``progress_shaping`` and ``shaping_gamma`` too (the shaping on the
+task's progress, :mod:`lotus.envs.shaping`; off unless given) and no ``success_bonus``.
+
+The training config names them ``toilet``, ``trashcan``, ``faucet``, ``dispenser`` and
+``toilet_multi`` ... ``dispenser_multi`` (``lotus train --env toilet``; :data:`FACTORIES`,
+:data:`VEC_FACTORIES`).
 """
 
 from __future__ import annotations
@@ -62,6 +70,40 @@ def make_dexart_task_vec(category: str, num_envs: int = 16, task: TaskSpec | Non
                       timeout_terminal=timeout_terminal)
 
 
+def make_dexart_multi_task(category: str, task: TaskSpec | None = None, *,
+                           objects: str = "seen", render_mode: str | None = None,
+                           task_reward: float = 1.0, timeout_terminal: bool = False,
+                           progress_shaping: float = 0.0, shaping_gamma: float = 0.99,
+                           **world: Any) -> TaskWrapper:
+    """One multi-task TL-MDP of ``category`` (default task sampler ``Articulated_3``);
+    ``world`` goes to :class:`DexArtMultiEnv`."""
+    from lotus.envs.dexart.dexart_env import DexArtMultiEnv
+    from lotus.envs.dexart.labels import MULTI_TASKS
+    from lotus.envs.task_wrapper import TaskWrapper
+
+    env = DexArtMultiEnv(render_mode, category=category, objects=objects, **world)
+    return TaskWrapper(env, task or MULTI_TASKS, task_reward=task_reward,
+                       timeout_terminal=timeout_terminal, progress_shaping=progress_shaping,
+                       shaping_gamma=shaping_gamma)
+
+
+def make_dexart_multi_task_vec(category: str, num_envs: int = 16, task: TaskSpec | None = None,
+                               *, objects: str = "seen", render_mode: str | None = None,
+                               task_reward: float = 1.0, timeout_terminal: bool = False,
+                               progress_shaping: float = 0.0, shaping_gamma: float = 0.99,
+                               **world: Any) -> VecTaskEnv:
+    """``num_envs`` multi-task TL-MDPs of ``category``; ``world`` goes to
+    :class:`DexArtMultiVec`."""
+    from lotus.envs.dexart.dexart_vec import DexArtMultiVec
+    from lotus.envs.dexart.labels import MULTI_TASKS
+    from lotus.envs.vec_task import VecTaskEnv
+
+    vec = DexArtMultiVec(num_envs, render_mode, category=category, objects=objects, **world)
+    return VecTaskEnv(vec, task or MULTI_TASKS, task_reward=task_reward,
+                      timeout_terminal=timeout_terminal, progress_shaping=progress_shaping,
+                      shaping_gamma=shaping_gamma)
+
+
 # One pair of named functions per category, so that entry points are "module:function" strings.
 _bound = partial(bound_task_factories, make_dexart_task, make_dexart_task_vec,
                  keyword="category", num_envs=16, module=__name__)
@@ -69,15 +111,29 @@ make_toilet_task, make_toilet_task_vec = _bound("toilet", "lotus/Toilet-v0")
 make_trashcan_task, make_trashcan_task_vec = _bound("trashcan", "lotus/Trashcan-v0")
 make_faucet_task, make_faucet_task_vec = _bound("faucet", "lotus/Faucet-v0")
 make_dispenser_task, make_dispenser_task_vec = _bound("dispenser", "lotus/Dispenser-v0")
+_bound_multi = partial(bound_task_factories, make_dexart_multi_task, make_dexart_multi_task_vec,
+                       keyword="category", num_envs=16, module=__name__)
+make_toilet_multi_task, make_toilet_multi_task_vec = _bound_multi(
+    "toilet_multi", "lotus/Toilet-Multi-v0", value="toilet")
+make_trashcan_multi_task, make_trashcan_multi_task_vec = _bound_multi(
+    "trashcan_multi", "lotus/Trashcan-Multi-v0", value="trashcan")
+make_faucet_multi_task, make_faucet_multi_task_vec = _bound_multi(
+    "faucet_multi", "lotus/Faucet-Multi-v0", value="faucet")
+make_dispenser_multi_task, make_dispenser_multi_task_vec = _bound_multi(
+    "dispenser_multi", "lotus/Dispenser-Multi-v0", value="dispenser")
 
 # Config names (``env.name``) -> factories, for lotus.experiments.factories.
 FACTORIES: dict[str, Callable[..., Any]] = {
     "toilet": make_toilet_task, "trashcan": make_trashcan_task,
     "faucet": make_faucet_task, "dispenser": make_dispenser_task,
+    "toilet_multi": make_toilet_multi_task, "trashcan_multi": make_trashcan_multi_task,
+    "faucet_multi": make_faucet_multi_task, "dispenser_multi": make_dispenser_multi_task,
 }
 VEC_FACTORIES: dict[str, Callable[..., Any]] = {
     "toilet": make_toilet_task_vec, "trashcan": make_trashcan_task_vec,
     "faucet": make_faucet_task_vec, "dispenser": make_dispenser_task_vec,
+    "toilet_multi": make_toilet_multi_task_vec, "trashcan_multi": make_trashcan_multi_task_vec,
+    "faucet_multi": make_faucet_multi_task_vec, "dispenser_multi": make_dispenser_multi_task_vec,
 }
 
 
