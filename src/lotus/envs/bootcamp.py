@@ -51,6 +51,7 @@ class LTLBootcamp(gym.Env):
         self.render_mode = render_mode
         self.layout = _BootcampLayout(propositions, allow_empty, timeout)
         self.propositions = self.layout.propositions
+        self.label_sets = self.layout.label_sets  # label id (= action) -> propositions
         self.observation_space = self.layout.observation_space
         self.action_space = self.layout.action_space
         self._label = frozenset()
