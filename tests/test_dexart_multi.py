@@ -258,3 +258,20 @@ def test_progress_shaping_off_changes_nothing_and_on_adds_exactly_the_potential_
         expected = [0.5 * (0.9 * phi(after) - phi(before)) for before, after in step]
         np.testing.assert_allclose(s - p, expected, atol=1e-5)
         assert all(e != 0.0 for e in expected)  # a live task's Φ < 0: every step is shaped
+
+
+def test_the_potentials_of_the_three_tasks_by_hand() -> None:
+    """Φ over the 12 label sets: open is one label ({approached, grasped, opened}) from TRUE at
+    every live state; touch and approach two (approach, then withdraw, possibly grasping on the
+    way). FALSE sits one below the largest distance: −2 for open, −3 for the others."""
+    from lotus.envs.shaping import ProgressShaping
+
+    a, g, _, _ = lab.multi_propositions("toilet")
+    open_task, touch, approach = _tasks()
+    shaping = ProgressShaping(lab.multi_label_sets("toilet"), coef=0.5, gamma=0.99)
+    assert shaping.start(open_task) == (-2.0, -1.0)
+    assert shaping.start(touch) == (-3.0, -2.0)
+    assert shaping.start(approach) == (-3.0, -2.0)
+    approached = progress(approach, frozenset({a}))
+    assert shaping.potential(approached, -3.0) == -1.0  # now only the withdrawal is left
+    assert shaping.potential(progress(approached, frozenset({a, g})), -3.0) == -3.0  # FALSE
