@@ -275,3 +275,35 @@ def test_the_potentials_of_the_three_tasks_by_hand() -> None:
     approached = progress(approach, frozenset({a}))
     assert shaping.potential(approached, -3.0) == -1.0  # now only the withdrawal is left
     assert shaping.potential(progress(approached, frozenset({a, g})), -3.0) == -3.0  # FALSE
+
+
+def test_a_pickled_shaped_batch_goes_on_exactly_as_the_original() -> None:
+    import pickle
+
+    from run_helpers import assert_batches_step_alike
+
+    envs = make_dexart_multi_task_vec("trashcan", num_envs=2, episode_length=5,
+                                      progress_shaping=0.5)
+    envs.reset(seed=3)
+    rng = np.random.default_rng(0)
+    for _ in range(2):
+        envs.step(rng.uniform(-1, 1, (2, 30)).astype(np.float32))
+    copy = pickle.loads(pickle.dumps(envs))
+    assert copy._shaping._distance == {}  # the caches are rebuilt, not saved
+    assert_batches_step_alike(envs, copy, np.random.default_rng(1), steps=6, action_size=30)
+
+
+def test_a_sweep_over_a_multi_env_trains_and_evaluates_on_the_sampler_and_object_splits():
+    from lotus.experiments.sweep_spec import parse_sweep
+
+    spec = parse_sweep({"env": "faucet_multi", "encoders": ["none", "rgtn"], "seeds": [1, 2],
+                        "frames": 1000})
+    runs = spec.runs("/x")
+    assert len(runs) == 4 and {r.task_type for r in runs} == {"faucet_multi"}
+    for run in runs:
+        cfg = run.build_config()
+        assert cfg.env.tasks == "Articulated_3"
+        assert cfg.env.options["progress_shaping"] == 0.5
+        assert [(s, t, o) for s, t, o in run.eval_splits] == [
+            (split, "Articulated_3", {"objects": split})
+            for split in ("seen", "unseen", "unseen_scale")]

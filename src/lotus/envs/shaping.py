@@ -80,6 +80,10 @@ class ProgressShaping:
         """F for a step from a task of potential ``before`` to one of potential ``after``."""
         return self.coef * (self.gamma * after - before)
 
+    def __getstate__(self) -> dict:
+        # The caches are recomputed on demand: a checkpoint need not carry them.
+        return {**self.__dict__, "_distance": {}, "_floor": {}}
+
     def _explore(self, formula: Formula) -> dict[Formula, int | None]:
         if len(self._distance) > self.max_cached:
             self._distance.clear()
