@@ -307,3 +307,20 @@ def test_a_sweep_over_a_multi_env_trains_and_evaluates_on_the_sampler_and_object
         assert [(s, t, o) for s, t, o in run.eval_splits] == [
             (split, "Articulated_3", {"objects": split})
             for split in ("seen", "unseen", "unseen_scale")]
+
+
+def test_the_written_out_propositions_agree_and_the_cli_samples_the_tasks() -> None:
+    import subprocess
+    import sys
+
+    from lotus.ltl.splits import MULTI_TASK_PROPOSITIONS, env_propositions, splits
+
+    for category in CATEGORIES:
+        assert env_propositions(f"{category}_multi") == lab.multi_propositions(category)
+    with pytest.raises(ValueError, match="no task splits"):
+        splits("toilet_multi", "avoidance", "iid")
+    assert set(MULTI_TASK_PROPOSITIONS) == {f"{c}_multi" for c in CATEGORIES}
+    out = subprocess.run([sys.executable, "-m", "lotus.cli", "tasks", "sample", "Articulated_3",
+                          "--env", "faucet_multi", "-n", "6"], capture_output=True, text=True,
+                         check=True).stdout.splitlines()
+    assert {parse(line) for line in out} == set(_tasks("faucet"))

@@ -19,9 +19,21 @@ LETTERWORLD_PROPOSITIONS: tuple[str, ...] = tuple("abcdefghijkl")
 ZONES_PROPOSITIONS: tuple[str, ...] = ("black", "red", "white", "yellow")
 LONG_SUBGOALS: tuple[int, ...] = tuple(range(25, 36))
 
+# The multi-task DexArt-like envs' propositions, in the order of the Articulated_k sampler
+# (approached, grasped, opened, away; lotus.envs.dexart.labels.multi_propositions, written out
+# so that this module imports no envs; a test checks they agree). They have no task splits here:
+# their one sampler is Articulated_3 and their evaluation splits are object sets
+# (lotus.experiments.sweep_spec.INSTANCE_SPLITS); listed for `lotus tasks sample --env`.
+MULTI_TASK_PROPOSITIONS: dict[str, tuple[str, ...]] = {
+    f"{category}_multi": (f"{part}_approached", f"{part}_grasped", f"{part}_{done}", "hand_away")
+    for category, part, done in (("toilet", "lid", "opened"), ("trashcan", "lid", "opened"),
+                                 ("faucet", "handle", "turned"),
+                                 ("dispenser", "pump", "pressed"))}
+
 ENVIRONMENTS: dict[str, tuple[str, ...]] = {
     "letterworld": LETTERWORLD_PROPOSITIONS,
     "zones": ZONES_PROPOSITIONS,
+    **MULTI_TASK_PROPOSITIONS,
 }
 TASK_TYPES: tuple[str, ...] = ("avoidance", "partially_ordered")
 
@@ -73,6 +85,9 @@ def env_propositions(env: str) -> tuple[str, ...]:
 def splits(env: str, task_type: str, split: str) -> str:
     """The sampler name of a split, e.g. ``splits("letterworld", "avoidance", "depth")``."""
     env = _resolve("environment", env, list(ENVIRONMENTS))
+    if env in MULTI_TASK_PROPOSITIONS:
+        raise ValueError(f"{env} has no task splits: its tasks are Articulated_3, and it is "
+                         "evaluated on object sets (seen, unseen, unseen_scale)")
     task_type = _resolve("task type", task_type, list(TASK_TYPES))
     table = _SPLITS[env, task_type]
     try:
