@@ -24,6 +24,7 @@ from lotus.rl.agent import Agent
 from lotus.rl.algorithm import Algorithm
 from lotus.rl.ppo import PPO
 from lotus.rl.sac import SAC, SACAgent
+from lotus.rl.sac_hybrid import HybridSpec, hybrid_spec_of
 
 # --------------------------------------------------------------------------- torch
 
@@ -138,7 +139,8 @@ def build_agent(cfg: Config, spec: dict[str, Any], device: torch.device) -> Agen
             agent: Agent | SACAgent = SACAgent(
                 spec["obs_shape"], spec["action_space"], encoder, obs_net=cfg.agent.obs_net,
                 actor_hidden=cfg.sac.actor_hidden, critic_hidden=cfg.sac.critic_hidden,
-                addon=addon)
+                addon=addon, hybrid=sac_hybrid_spec(cfg),
+                normalize_obs=cfg.sac.normalize_obs)
         except ValueError as error:  # a discrete env (LetterWorld)
             raise ConfigError(f"config key 'algo.name': sac on env {cfg.env.name!r}: "
                               f"{error}") from None
@@ -148,6 +150,25 @@ def build_agent(cfg: Config, spec: dict[str, Any], device: torch.device) -> Agen
                  task_grad=cfg.agent.task_grad, addon=addon).to(device)
 
 
+def sac_hybrid_spec(cfg: Config) -> HybridSpec | None:
+    """The primitives the hierarchical SAC head chooses among (``sac.policy_head``), or None
+    for the flat head. ``auto`` is hierarchical exactly for the primitive action spaces (env
+    option ``action_space=primitives``)."""
+    primitives = cfg.env.options.get("action_space") == "primitives"
+    head = cfg.sac.policy_head
+    if head == "auto":
+        head = "hierarchical" if primitives else "flat"
+    if head == "flat":
+        return None
+    if not primitives:
+        raise ConfigError("config key 'sac.policy_head': hierarchical needs a primitive action "
+                          "space (env.options.action_space=primitives, the robosuite tasks); "
+                          f"env {cfg.env.name!r} has none: use flat or auto")
+    from lotus.envs.robosuite.primitives import PARAM_DIMS, PRIMITIVES  # no robosuite import
+
+    return hybrid_spec_of(PARAM_DIMS, PRIMITIVES)
+
+
 def load_agent(run_dir: str | Path, device: str = "cpu") -> tuple[Agent | SACAgent, Config]:
     """The acting agent of a run folder's last checkpoint (in eval mode) and the run's config
     (``device`` set to the one asked for)."""
@@ -155,6 +176,10 @@ def load_agent(run_dir: str | Path, device: str = "cpu") -> tuple[Agent | SACAge
 
     state = ckpt.load(Path(run_dir) / ckpt.CHECKPOINT, map_location=device)
     cfg = Config.from_dict(state["config"])
+    if "policy_head" not in state["config"].get("sac", {}):
+        # A run from before sac.policy_head: its primitive runs had the flat head, which
+        # "auto" would no longer build.
+        cfg.sac.policy_head = "flat"
     cfg.device = device
     agent = build_agent(cfg, state["agent_spec"], torch.device(device))
     agent.load_state_dict(state["model"])

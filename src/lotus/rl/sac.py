@@ -31,6 +31,7 @@ uniform random actions.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -46,10 +47,18 @@ from lotus.representation.addon import AddonBatch, TaskAddon
 from lotus.rl.algorithm import Episode, EpisodeTracker, obs_from_portable, obs_to_portable
 from lotus.rl.networks import make_obs_net, mlp
 from lotus.rl.replay import ReplayBatch, ReplayBuffer
+from lotus.rl.sac_hybrid import (
+    HybridActor,
+    HybridSpec,
+    expected_param_dims,
+    soft_state_value,
+)
+from lotus.rl.sac_normalize import RunningMeanStd
 
 # --------------------------------------------------------------------------- settings
 
 ADDON_SAMPLES = ("redraw", "replayed")
+POLICY_HEADS = ("auto", "flat", "hierarchical")
 
 
 @dataclass
@@ -84,6 +93,24 @@ class SACConfig:
     # around the current ψ̂ and the critics see ψ̂ itself; ``replayed`` feeds the critics the
     # sample stored at collection, as PPO does (see ``SAC``: it diverged on ZoneEnv).
     addon_samples: str = "redraw"
+    # The policy's structure: ``flat`` (a tanh-Gaussian over the whole Box), ``hierarchical``
+    # (MAPLE's task policy over primitives plus a parameter policy per primitive,
+    # ``lotus.rl.sac_hybrid``; primitive action spaces only) or ``auto``: hierarchical for the
+    # primitive action spaces (env option ``action_space=primitives``), flat otherwise.
+    policy_head: str = "auto"
+    # The hierarchical head's targets: the task policy's entropy ``factor · log k`` (MAPLE's
+    # ``one_hot_factor`` 0.5), the parameter policy's this much per parameter the chosen
+    # primitive reads (MAPLE: −1 per dimension); and the task temperature's start (None: alpha).
+    task_target_entropy_factor: float = 0.5
+    param_target_entropy_per_dim: float = -1.0
+    task_alpha: float | None = None
+    # A constant multiplier of the rewards in the critics' target (MAPLE's robosuite runs scale
+    # the env reward to 5 at most); 1 leaves them as the env pays.
+    reward_scale: float = 1.0
+    # Running mean / variance normalisation of the observations the actor and the critics see
+    # (``lotus.rl.sac_normalize``): updated in collection, stored with the agent, frozen in
+    # evaluation.
+    normalize_obs: bool = False
 
     def __post_init__(self) -> None:
         checks = {
@@ -92,7 +119,13 @@ class SACConfig:
             "buffer_size": self.buffer_size >= 1, "learning_starts": self.learning_starts >= 0,
             "utd_ratio": self.utd_ratio > 0, "alpha": self.alpha > 0,
             "steps_per_iteration": self.steps_per_iteration >= 1,
+            "task_target_entropy_factor": 0 <= self.task_target_entropy_factor < 1,
+            "reward_scale": self.reward_scale > 0 and math.isfinite(self.reward_scale),
+            "task_alpha": self.task_alpha is None or self.task_alpha > 0,
         }
+        if self.policy_head not in POLICY_HEADS:
+            raise ValueError(f"sac: policy_head must be one of {list(POLICY_HEADS)}, got "
+                             f"{self.policy_head!r}")
         if self.addon_samples not in ADDON_SAMPLES:
             raise ValueError(f"sac: addon_samples must be one of {list(ADDON_SAMPLES)}, got "
                              f"{self.addon_samples!r}")
@@ -139,9 +172,10 @@ def soft_q_target(rewards: torch.Tensor, terminated: torch.Tensor, next_q1: torc
 
 
 def temperature_loss(log_alpha: torch.Tensor, log_prob: torch.Tensor,
-                     target_entropy: float) -> torch.Tensor:
+                     target_entropy: float | torch.Tensor) -> torch.Tensor:
     """``J(α) = E[−α (log π(a|s) + H̄)]`` over log α: α grows while the policy's entropy
-    ``−log π`` is below the target ``H̄`` and shrinks while it is above."""
+    ``−log π`` is below the target ``H̄`` and shrinks while it is above. ``H̄`` may be one
+    per sample (the hierarchical head's parameter target depends on the primitive's odds)."""
     return -(log_alpha.exp() * (log_prob.detach() + target_entropy)).mean()
 
 
@@ -206,6 +240,10 @@ class Actor(nn.Module):
     def from_env(self, actions: torch.Tensor) -> torch.Tensor:
         return (actions - self.bias) / self.scale
 
+    def mean_action(self, obs: torch.Tensor, task_embedding: torch.Tensor) -> torch.Tensor:
+        """``tanh(mean)``: the deterministic action in [-1, 1] (the critics' space)."""
+        return torch.tanh(self(obs, task_embedding)[0])
+
 
 class Critic(nn.Module):
     """The task encoder, an observation network and twin Q heads over
@@ -232,6 +270,15 @@ class Critic(nn.Module):
         x = torch.cat([self.obs_net(obs), task_embedding, action], dim=1)
         return self.q1(x).squeeze(-1), self.q2(x).squeeze(-1)
 
+    def q_all(self, obs: torch.Tensor, task_embedding: torch.Tensor, actions: torch.Tensor
+              ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Both heads for ``m`` actions per state: ``actions [B, m, A]`` → ``[B, m]`` each; the
+        observation network runs once per state (the hierarchical head's closed-form sums)."""
+        b, m = actions.shape[:2]
+        feats = torch.cat([self.obs_net(obs), task_embedding], dim=1)
+        x = torch.cat([feats[:, None, :].expand(b, m, feats.shape[1]), actions], dim=-1)
+        return self.q1(x).squeeze(-1), self.q2(x).squeeze(-1)
+
     def head_parameters(self) -> list[nn.Parameter]:
         """Everything but the encoder (Polyak-averaged at ``tau``, the encoder at its own)."""
         return [*self.obs_net.parameters(), *self.q1.parameters(), *self.q2.parameters()]
@@ -248,6 +295,11 @@ class SACAgent(nn.Module):
     Weights are drawn from torch's global RNG (seed it first, as for ``lotus.rl.agent.Agent``).
     Encoders that choose among several readings of a task (DeepLTL's ``task_candidates``) are
     conditioned on the observed formula itself here.
+
+    ``hybrid``: the primitives of a hybrid action space; the actor is then MAPLE's hierarchical
+    one (``lotus.rl.sac_hybrid.HybridActor``) over the same flat Box. ``normalize_obs``: every
+    observation goes through a running mean / std (``obs_normalizer``, in ``state_dict``)
+    before the networks.
     """
 
     continuous = True
@@ -255,7 +307,8 @@ class SACAgent(nn.Module):
     def __init__(self, obs_shape: Sequence[int], action_space: gym.Space, encoder: nn.Module,
                  obs_net: str = "auto", actor_hidden: Sequence[int] = (256, 256),
                  critic_hidden: Sequence[int] = (256, 256),
-                 addon: TaskAddon | None = None) -> None:
+                 addon: TaskAddon | None = None, hybrid: HybridSpec | None = None,
+                 normalize_obs: bool = False) -> None:
         super().__init__()
         if not isinstance(action_space, gym.spaces.Box) or not np.all(
                 np.isfinite(action_space.low)) or not np.all(np.isfinite(action_space.high)):
@@ -264,11 +317,28 @@ class SACAgent(nn.Module):
         self.action_space = action_space
         self.action_dim = int(np.prod(action_space.shape))
         self.task_dim = int(encoder.output_dim)
-        self.actor = Actor(self.obs_shape, obs_net, self.task_dim, action_space, actor_hidden)
+        self.hybrid = hybrid
+        self.actor: Actor | HybridActor
+        if hybrid is None:
+            self.actor = Actor(self.obs_shape, obs_net, self.task_dim, action_space,
+                               actor_hidden)
+        else:
+            if action_space.shape != (hybrid.action_dim,) or not (
+                    np.all(action_space.low == -1) and np.all(action_space.high == 1)):
+                raise ValueError(f"the hierarchical head needs the primitives' [-1, 1]^"
+                                 f"{hybrid.action_dim} action ({hybrid.num_primitives} scores "
+                                 f"and {hybrid.param_dim} parameters), got {action_space}")
+            self.actor = HybridActor(self.obs_shape, obs_net, self.task_dim, hybrid,
+                                     actor_hidden)
         self.critic = Critic(self.obs_shape, obs_net, encoder, self.action_dim, critic_hidden)
         self.addon = addon
         if addon is not None:
             self.representation = addon.module
+        # Registered only when on, so that an agent without it has the same state_dict as
+        # before the option existed (its checkpoints load and resume bit-identically).
+        self.obs_normalizer: RunningMeanStd | None = None
+        if normalize_obs:
+            self.obs_normalizer = RunningMeanStd(self.obs_shape)
 
     @property
     def encoder(self) -> nn.Module:
@@ -279,7 +349,11 @@ class SACAgent(nn.Module):
         return self.critic.q1[0].weight.device
 
     def obs_tensor(self, obs: np.ndarray | torch.Tensor) -> torch.Tensor:
-        return torch.as_tensor(obs, device=self.device).float()
+        """Raw observations → what the networks see (normalised with ``normalize_obs``)."""
+        return self.normalize(torch.as_tensor(obs, device=self.device).float())
+
+    def normalize(self, obs: torch.Tensor) -> torch.Tensor:
+        return obs if self.obs_normalizer is None else self.obs_normalizer(obs)
 
     def embed_tasks(self, task_ids: np.ndarray) -> torch.Tensor:
         """ψ̂ ``[B, d]`` from the critic's encoder (squashed by the add-on if it says so)."""
@@ -318,6 +392,8 @@ class SACAgent(nn.Module):
 
     def act_on(self, obs: torch.Tensor, embedding: torch.Tensor, deterministic: bool,
                generator: torch.Generator | None) -> np.ndarray:
+        if isinstance(self.actor, HybridActor):
+            return self.actor.act(obs, embedding, deterministic, generator).cpu().numpy()
         if deterministic:
             squashed = torch.tanh(self.actor(obs, embedding)[0])
         else:
@@ -395,6 +471,20 @@ class SAC:
         self.critic_optimizer = torch.optim.Adam(groups or critic_params, lr=cfg.critic_lr,
                                                  **adam)
         self.alpha_optimizer = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr)
+        if cfg.normalize_obs != (agent.obs_normalizer is not None):
+            raise ValueError(f"SAC: sac.normalize_obs is {cfg.normalize_obs} but the agent was "
+                             f"built {'with' if agent.obs_normalizer is not None else 'without'}"
+                             " an observation normaliser (SACAgent(normalize_obs=...))")
+        # The hierarchical head's task temperature α_c, tuned towards factor · log k.
+        self.hybrid = agent.hybrid
+        if self.hybrid is not None:
+            start = cfg.alpha if cfg.task_alpha is None else cfg.task_alpha
+            self.log_alpha_task = torch.tensor(math.log(start), device=self.device,
+                                               requires_grad=cfg.autotune)
+            self.task_target_entropy = (cfg.task_target_entropy_factor
+                                        * math.log(self.hybrid.num_primitives))
+            self.task_alpha_optimizer = torch.optim.Adam([self.log_alpha_task],
+                                                         lr=cfg.alpha_lr)
 
         self.buffer = ReplayBuffer(cfg.buffer_size, self.num_envs, obs_space.shape,
                                    obs_space.dtype, self.action_dim)
@@ -420,7 +510,13 @@ class SAC:
 
     @property
     def alpha(self) -> torch.Tensor:
+        """α (the parameter policy's, with the hierarchical head)."""
         return self.log_alpha.detach().exp()
+
+    @property
+    def task_alpha(self) -> torch.Tensor:
+        """The hierarchical head's task temperature α_c."""
+        return self.log_alpha_task.detach().exp()
 
     def reset(self, seed: int | None = None) -> None:
         self.obs, _ = self.env.reset(seed=seed)
@@ -465,8 +561,11 @@ class SAC:
             self.reset(seed=self.seed)
         episodes: list[Episode] = []
         logs: list[dict[str, torch.Tensor]] = []
+        normalizer = self.agent.obs_normalizer
         for _ in range(steps):
             obs = self.obs
+            if normalizer is not None:  # every observation acted on, before acting on it
+                normalizer.update(obs["obs"])
             action, extras = self._explore()
             next_obs, reward, terminated, truncated, info = env.step(action)
             done = terminated | truncated
@@ -497,6 +596,8 @@ class SAC:
         stats = {k: float(torch.stack([log[k] for log in logs]).mean())
                  for k in (logs[0] if logs else {})}
         stats["alpha"] = float(self.alpha)
+        if self.hybrid is not None:
+            stats["task_alpha"] = float(self.task_alpha)
         stats["gradient_steps"] = float(len(logs))
         return episodes, stats
 
@@ -506,20 +607,14 @@ class SAC:
         cfg, agent, target = self.cfg, self.agent, self.critic_target
         actor, critic = agent.actor, agent.critic
         alpha = self.alpha
+        batch = self._prepare(batch)
 
         # Critics: regress both Q heads on the soft Bellman target. The next action is the
         # actor's, on the online encoder's embedding (what the actor acts on); the targets'
         # values use the target encoder.
         with torch.no_grad():
             next_mean = agent.embed_tasks(batch.next_tasks)
-            next_action, next_log_prob = actor.sample(batch.next_obs,
-                                                      agent.eval_embedding(next_mean),
-                                                      self.torch_rng)
-            next_q1, next_q2 = target(batch.next_obs, agent.embed_with(target, batch.next_tasks),
-                                      next_action)
-            q_target = soft_q_target(batch.rewards, batch.terminated, next_q1, next_q2,
-                                     next_log_prob, alpha if cfg.entropy_backup else 0.0,
-                                     cfg.gamma)
+            q_target = self._soft_target(batch, next_mean)
         # With grad: the critic loss is what trains the task encoder.
         mean = agent.embed_tasks(batch.tasks)
         samples = self._addon_samples(batch, mean)
@@ -554,20 +649,34 @@ class SAC:
             acting = task
             if samples and not self.replays_addon:
                 acting = task + (samples["psi_pi"] - mean.detach())
-        action, log_prob = actor.sample(batch.obs, acting, self.torch_rng)
-        pi_q1, pi_q2 = critic(batch.obs, task, action)
-        actor_loss = (alpha * log_prob - torch.min(pi_q1, pi_q2)).mean()
+        hybrid_stats: dict[str, torch.Tensor] = {}
+        if isinstance(actor, HybridActor):
+            actor_loss, log_prob, target_entropy, hybrid_stats = self._hybrid_actor_loss(
+                batch.obs, acting, task)
+        else:
+            action, log_prob = actor.sample(batch.obs, acting, self.torch_rng)
+            pi_q1, pi_q2 = critic(batch.obs, task, action)
+            actor_loss = (alpha * log_prob - torch.min(pi_q1, pi_q2)).mean()
+            target_entropy = self.target_entropy
         self.actor_optimizer.zero_grad(set_to_none=True)
         actor_loss.backward()  # also fills the critic's grads: cleared before its next step
         actor_norm = self._clip(actor.parameters())
         self.actor_optimizer.step()
 
         # Temperature: towards the target entropy, from the same samples.
-        alpha_loss = temperature_loss(self.log_alpha, log_prob, self.target_entropy)
+        alpha_loss = temperature_loss(self.log_alpha, log_prob, target_entropy)
         if cfg.autotune:
             self.alpha_optimizer.zero_grad(set_to_none=True)
             alpha_loss.backward()
             self.alpha_optimizer.step()
+        if hybrid_stats:
+            task_alpha_loss = temperature_loss(self.log_alpha_task, hybrid_stats["task_log_prob"],
+                                               self.task_target_entropy)
+            hybrid_stats["task_alpha_loss"] = task_alpha_loss.detach()
+            if cfg.autotune:
+                self.task_alpha_optimizer.zero_grad(set_to_none=True)
+                task_alpha_loss.backward()
+                self.task_alpha_optimizer.step()
 
         polyak_update(target.head_parameters(), critic.head_parameters(), cfg.tau)
         polyak_update(target.encoder.parameters(), critic.encoder.parameters(), cfg.encoder_tau)
@@ -582,8 +691,68 @@ class SAC:
         }
         for k, norm in enumerate(critic_norms[1:], 1):  # the add-on's clip groups, by position
             stats[f"critic_grad_norm_{k}"] = norm
+        if hybrid_stats:
+            stats["task_entropy"] = -hybrid_stats.pop("task_log_prob").detach().mean()
+            stats.update(hybrid_stats)
         stats.update({name: term.detach() for name, term in rep_terms.items()})
         return stats
+
+    def _prepare(self, batch: ReplayBatch) -> ReplayBatch:
+        """The batch as the networks and the target see it: observations normalised
+        (``normalize_obs``) and rewards scaled (``reward_scale``); the same object when both
+        are off, so that such runs are what they were before these options existed."""
+        changes: dict[str, torch.Tensor] = {}
+        if self.agent.obs_normalizer is not None:
+            changes["obs"] = self.agent.normalize(batch.obs)
+            changes["next_obs"] = self.agent.normalize(batch.next_obs)
+        if self.cfg.reward_scale != 1.0:
+            changes["rewards"] = batch.rewards * self.cfg.reward_scale
+        return dataclasses.replace(batch, **changes) if changes else batch
+
+    def _soft_target(self, batch: ReplayBatch, next_mean: torch.Tensor) -> torch.Tensor:
+        """The soft Bellman target ``r + γ (1 − d) V(s')`` (no grad). Flat: one sampled next
+        action. Hierarchical: V summed over the primitives in closed form
+        (``lotus.rl.sac_hybrid``), one parameter sample per primitive."""
+        cfg, agent, target, actor = self.cfg, self.agent, self.critic_target, self.agent.actor
+        next_embedding = agent.eval_embedding(next_mean)
+        target_task = agent.embed_with(target, batch.next_tasks)
+        if isinstance(actor, HybridActor):
+            log_pi_c, params, log_pi_p = actor.sample_all(batch.next_obs, next_embedding,
+                                                          self.torch_rng)
+            nq1, nq2 = target.q_all(batch.next_obs, target_task, actor.critic_actions(params))
+            alpha_c, alpha_p = ((self.task_alpha, self.alpha) if cfg.entropy_backup
+                                else (0.0, 0.0))
+            value = soft_state_value(log_pi_c, torch.min(nq1, nq2), log_pi_p, alpha_c, alpha_p)
+            return batch.rewards + cfg.gamma * (1.0 - batch.terminated) * value
+        next_action, next_log_prob = actor.sample(batch.next_obs, next_embedding,
+                                                  self.torch_rng)
+        next_q1, next_q2 = target(batch.next_obs, target_task, next_action)
+        return soft_q_target(batch.rewards, batch.terminated, next_q1, next_q2, next_log_prob,
+                             self.alpha if cfg.entropy_backup else 0.0, cfg.gamma)
+
+    def _hybrid_actor_loss(self, obs: torch.Tensor, acting: torch.Tensor, task: torch.Tensor
+                           ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | float,
+                                      dict[str, torch.Tensor]]:
+        """The hierarchical head's actor loss ``−V(s)`` in closed form over the primitives; the
+        parameter policy's π_c-weighted log-probability and target entropy (for α_p's loss);
+        the task policy's ``Σ π_c log π_c`` (for α_c's) and the two α's."""
+        actor, critic = self.agent.actor, self.agent.critic
+        assert isinstance(actor, HybridActor)
+        log_pi_c, params, log_pi_p = actor.sample_all(obs, acting, self.torch_rng)
+        q1, q2 = critic.q_all(obs, task, actor.critic_actions(params))
+        loss = -soft_state_value(log_pi_c, torch.min(q1, q2), log_pi_p, self.task_alpha,
+                                 self.alpha).mean()
+        weights = log_pi_c.detach().exp()
+        param_log_prob = (weights * log_pi_p).sum(-1)
+        if self.cfg.target_entropy is not None:
+            target: torch.Tensor | float = float(self.cfg.target_entropy)
+        else:
+            target = self.cfg.param_target_entropy_per_dim * expected_param_dims(
+                log_pi_c.detach(), actor.spec)
+        task_log_prob = (weights * log_pi_c.detach()).sum(-1)
+        stats = {"task_log_prob": task_log_prob, "task_alpha": self.task_alpha,
+                 "primitive_max_prob": weights.max(-1).values.mean()}
+        return loss, param_log_prob, target, stats
 
     def _addon_samples(self, batch: ReplayBatch, mean: torch.Tensor) -> dict[str, torch.Tensor]:
         """The add-on's tensors for this update: the stored ones (``replayed``), a fresh
@@ -605,12 +774,12 @@ class SAC:
         with torch.no_grad():
             task = seen.detach()
             # V(s) ≈ Q(s, μ(s)): the actor's mean action needs no noise (and no generator).
-            mean_action = torch.tanh(agent.actor(batch.obs, task)[0])
+            mean_action = agent.actor.mean_action(batch.obs, task)
             values = torch.min(*agent.critic(batch.obs, task, mean_action))
             if self.replays_addon:  # the stored action, taken under the stored ψ̂_π
                 acted = torch.min(q1, q2).detach()
             else:  # the actor's mean action under the fresh ψ̂_π, judged under ψ̂
-                sampled_action = torch.tanh(agent.actor(batch.obs, samples["psi_pi"])[0])
+                sampled_action = agent.actor.mean_action(batch.obs, samples["psi_pi"])
                 acted = torch.min(*agent.critic(batch.obs, task, sampled_action))
             advantages = acted - values
         extras = dict(samples)
@@ -675,6 +844,10 @@ class SAC:
             "episode_discounted": self.episode_tracker.state(),
             "episode_starts": self.starts.copy(),
             "representation_state": self.addon.state_dict() if self.addon is not None else {},
+            # Only with the hierarchical head: a flat run's checkpoint keeps its old keys.
+            **({} if self.hybrid is None else {
+                "log_alpha_task": self.log_alpha_task.detach().clone(),
+                "task_alpha_optimizer": self.task_alpha_optimizer.state_dict()}),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -697,3 +870,7 @@ class SAC:
         self.starts = np.array(state["episode_starts"])
         if self.addon is not None:
             self.addon.load_state_dict(state["representation_state"])
+        if self.hybrid is not None:
+            with torch.no_grad():
+                self.log_alpha_task.copy_(state["log_alpha_task"])
+            self.task_alpha_optimizer.load_state_dict(state["task_alpha_optimizer"])
