@@ -51,6 +51,7 @@ from lotus.rl.sac_hybrid import (
     HybridActor,
     HybridSpec,
     expected_param_dims,
+    param_targets,
     soft_state_value,
 )
 from lotus.rl.sac_normalize import RunningMeanStd
@@ -485,6 +486,12 @@ class SAC:
                                         * math.log(self.hybrid.num_primitives))
             self.task_alpha_optimizer = torch.optim.Adam([self.log_alpha_task],
                                                          lr=cfg.alpha_lr)
+            if cfg.target_entropy is not None:
+                raise ValueError("SAC: with the hierarchical head the parameter policy's target "
+                                 "entropy is per parameter (sac.param_target_entropy_per_dim, "
+                                 "MAPLE's −1); sac.target_entropy must stay unset (null)")
+            self.param_targets = param_targets(self.hybrid, cfg.param_target_entropy_per_dim,
+                                               self.device)
 
         self.buffer = ReplayBuffer(cfg.buffer_size, self.num_envs, obs_space.shape,
                                    obs_space.dtype, self.action_dim)
@@ -722,7 +729,8 @@ class SAC:
             nq1, nq2 = target.q_all(batch.next_obs, target_task, actor.critic_actions(params))
             alpha_c, alpha_p = ((self.task_alpha, self.alpha) if cfg.entropy_backup
                                 else (0.0, 0.0))
-            value = soft_state_value(log_pi_c, torch.min(nq1, nq2), log_pi_p, alpha_c, alpha_p)
+            value = soft_state_value(log_pi_c, torch.min(nq1, nq2), log_pi_p, alpha_c, alpha_p,
+                                     self.param_targets)
             return batch.rewards + cfg.gamma * (1.0 - batch.terminated) * value
         next_action, next_log_prob = actor.sample(batch.next_obs, next_embedding,
                                                   self.torch_rng)
@@ -741,14 +749,12 @@ class SAC:
         log_pi_c, params, log_pi_p = actor.sample_all(obs, acting, self.torch_rng)
         q1, q2 = critic.q_all(obs, task, actor.critic_actions(params))
         loss = -soft_state_value(log_pi_c, torch.min(q1, q2), log_pi_p, self.task_alpha,
-                                 self.alpha).mean()
+                                 self.alpha, self.param_targets).mean()
         weights = log_pi_c.detach().exp()
         param_log_prob = (weights * log_pi_p).sum(-1)
-        if self.cfg.target_entropy is not None:
-            target: torch.Tensor | float = float(self.cfg.target_entropy)
-        else:
-            target = self.cfg.param_target_entropy_per_dim * expected_param_dims(
-                log_pi_c.detach(), actor.spec)
+        # α_p's target: Σ_i π_c(i) H̄_i, −1 per parameter of the primitive in expectation.
+        target = self.cfg.param_target_entropy_per_dim * expected_param_dims(
+            log_pi_c.detach(), actor.spec)
         task_log_prob = (weights * log_pi_c.detach()).sum(-1)
         stats = {"task_log_prob": task_log_prob, "task_alpha": self.task_alpha,
                  "primitive_max_prob": weights.max(-1).values.mean()}

@@ -5,9 +5,9 @@ The env's action stays the flat Box ``[k scores | p parameters]`` of the primiti
 primitive ``i`` reads the first ``d_i`` parameters. This module's actor does not learn the
 scores; it is hierarchical, as MAPLE's (Nasiriany et al. 2022, its ``PAMDPPolicy``):
 
-- a **task policy** ``π_c(i | s)``: a categorical over the ``k`` primitives (logits clamped to
-  ±10, MAPLE's ``LOGITS_SCALE``), with its own temperature ``α_c`` and target entropy
-  ``factor · log k`` (MAPLE: factor 0.5);
+- a **task policy** ``π_c(i | s)``: a categorical over the ``k`` primitives (logits bounded to
+  ±10 as MAPLE's ``LOGITS_SCALE``, by ``10 tanh(·/10)`` rather than a clamp), with its own
+  temperature ``α_c`` and target entropy ``factor · log k`` (MAPLE: factor 0.5);
 - a **parameter policy** per primitive ``π_p(a | s, i)``: a tanh-Gaussian over that primitive's
   own ``d_i`` parameters only (ours: MAPLE's heads each output all ``p`` dimensions, and a
   primitive ignores the ones it does not read; here those are masked to 0, so that neither the
@@ -18,7 +18,17 @@ The critics see ``[one-hot(i) | a masked]`` (``k + p`` numbers, the env action's
 ``k`` is small, the soft value is summed over the primitives in closed form, with one
 reparameterised parameter sample per primitive:
 
-    V(s) = Σ_i π_c(i|s) [ min Q(s, i, a_i) − α_c log π_c(i|s) − α_p log π_p(a_i|s, i) ]
+    V(s) = Σ_i π_c(i|s) [ min Q(s, i, a_i) − α_c log π_c(i|s) − α_p (log π_p(a_i|s, i) + H̄_i) ]
+
+``H̄_i = −d_i`` (``param_target_entropy_per_dim`` × d_i) is primitive ``i``'s parameter target
+entropy. Ours, and why: with masked dimensions a primitive's ``log π_p`` sums ``d_i`` terms, so
+at the target it is ≈ ``+d_i`` and the plain ``−α_p log π_p`` would charge a primitive α_p per
+parameter it has, against one without parameters, for the same precision. On the hybrid bandit
+of ``tests/test_sac_hybrid.py`` that settled π_c on the parameter-free arm (worth 0.3) while the
+parameter head had already learnt the aimed arm (worth ~0.4 at its target spread): α_p had
+grown to 0.48. Counting the entropy relative to each primitive's target removes that charge
+(0 in expectation at the target, for every primitive), which is what MAPLE gets by giving every
+skill all ``p`` dimensions: there every skill's ``log π_p`` sums the same ``p`` terms.
 
 The actor loss is ``−V`` of the current networks (its gradient reaches π_c through the weights
 π_c(i|s) exactly, and π_p through the reparameterised ``a_i``), and the temperature losses use the
@@ -93,11 +103,13 @@ def masked_tanh_gaussian_log_prob(u: torch.Tensor, mean: torch.Tensor, log_std: 
 
 
 def soft_state_value(log_pi_c: torch.Tensor, q: torch.Tensor, log_pi_p: torch.Tensor,
-                     alpha_c: torch.Tensor | float, alpha_p: torch.Tensor | float
-                     ) -> torch.Tensor:
-    """``Σ_i π_c(i) [q_i − α_c log π_c(i) − α_p log π_p(a_i | i)]`` over the last axis (all
-    ``[B, k]``): the soft value in closed form over the categorical."""
-    return (log_pi_c.exp() * (q - alpha_c * log_pi_c - alpha_p * log_pi_p)).sum(-1)
+                     alpha_c: torch.Tensor | float, alpha_p: torch.Tensor | float,
+                     param_targets: torch.Tensor | float = 0.0) -> torch.Tensor:
+    """``Σ_i π_c(i) [q_i − α_c log π_c(i) − α_p (log π_p(a_i | i) + H̄_i)]`` over the last
+    axis (all ``[B, k]``, ``param_targets`` H̄ ``[k]``): the soft value in closed form over the
+    categorical, each primitive's parameter entropy counted relative to its target."""
+    return (log_pi_c.exp() * (q - alpha_c * log_pi_c
+                              - alpha_p * (log_pi_p + param_targets))).sum(-1)
 
 
 # --------------------------------------------------------------------------- the actor
@@ -127,7 +139,10 @@ class HybridActor(nn.Module):
         """``(log π_c [B, k], mean [B, k, p], log std [B, k, p])``; a primitive's unused
         dimensions have mean 0 and log std 0 (masked everywhere they are used)."""
         x = torch.cat([self.obs_net(obs), task_embedding], dim=1)
-        logits = torch.clamp(self.task_head(x), -LOGITS_CLAMP, LOGITS_CLAMP)
+        # Bounded as MAPLE's (±10), but smoothly: its hard clamp has no gradient beyond the
+        # bound, and a logit that got there early never came back (measured on the hybrid
+        # bandit of tests/test_sac_hybrid.py: π_c stuck at exactly 0 for the best primitive).
+        logits = LOGITS_CLAMP * torch.tanh(self.task_head(x) / LOGITS_CLAMP)
         b = x.shape[0]
         mean = x.new_zeros(b, self.k, self.p)
         log_std = x.new_zeros(b, self.k, self.p)
@@ -191,6 +206,12 @@ class HybridActor(nn.Module):
 def hybrid_spec_of(param_dims: dict[str, int], names: Sequence[str]) -> HybridSpec:
     """The spec of primitives ``names`` reading ``param_dims[name]`` parameters each."""
     return HybridSpec(tuple(int(param_dims[n]) for n in names), tuple(names))
+
+
+def param_targets(spec: HybridSpec, per_dim: float, device: torch.device | None = None
+                  ) -> torch.Tensor:
+    """``H̄_i = per_dim · d_i`` ``[k]``: each primitive's parameter target entropy."""
+    return per_dim * torch.tensor(spec.param_dims, dtype=torch.float32, device=device)
 
 
 def expected_param_dims(log_pi_c: torch.Tensor, spec: HybridSpec) -> torch.Tensor:
