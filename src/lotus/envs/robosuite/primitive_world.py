@@ -10,7 +10,10 @@ is the argmax of the scores, its parameters are rescaled to the workspace
 Per call: R̃ is the mean of the control steps' dense rewards (``call_reward="mean"``, the
 default) or their sum (``"sum"``, MAPLE's skill controller), times ``dense_reward``; the
 observation and the label are those after the last control step; the episode is
-``primitive_episode_length`` calls (MAPLE: 150), never a number of control steps.
+``primitive_episode_length`` calls (MAPLE: 150), never a number of control steps. MAPLE's
+affordance penalty is subtracted: ``affordance_scale · (1 − affordance)`` of the primitive's
+target (or start) against where the task lets it act (:mod:`lotus.envs.robosuite.affordance`;
+``self.reward`` keeps the raw R̃, ``self.affordance`` the affordance of the last call).
 
 Why the mean by default: robosuite's per-step reward is in [0, 1], so a call's mean is too, and
 a call earns the same for the same states whether it took 5 control steps or 50. The sum pays a
@@ -42,6 +45,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from lotus.envs.robosuite import affordance as aff
 from lotus.envs.robosuite import primitives as prim
 from lotus.envs.robosuite.manipulation_vec import METADATA, RobosuiteVec
 from lotus.envs.worlds import forfeited_reward, read_only_zeros
@@ -67,6 +71,13 @@ class PrimitiveWorld:
             (:meth:`early_end_bonus`); False: r_φ alone.
         primitive_config: workspace, lift height, thresholds
             (:class:`~lotus.envs.robosuite.primitives.PrimitiveConfig`).
+        affordance_scale: MAPLE's affordance penalty: a call loses ``affordance_scale ·
+            (1 − affordance)`` (:mod:`lotus.envs.robosuite.affordance`; default 3, MAPLE's 15
+            over its reward scale 5; 0 turns it off).
+        affordance_thresholds: per primitive (reach, grasp, push), the radius in metres (one
+            number, or one per axis) within which its point counts as afforded; MAPLE's by
+            default (0.06, grasp 0.03, push 0.12 / 0.12 / 0.04).
+        affordance_tanh: the dense affordance's slope beyond the radius (MAPLE: 10 per m).
     """
 
     metadata = METADATA
@@ -76,6 +87,9 @@ class PrimitiveWorld:
                  dense_reward: float = 1.0, call_reward: str = "mean",
                  success_bonus: bool = True,
                  primitive_config: prim.PrimitiveConfig | None = None,
+                 affordance_scale: float = aff.AFFORDANCE_SCALE,
+                 affordance_thresholds: dict[str, Any] | None = None,
+                 affordance_tanh: float = aff.AFFORDANCE_TANH,
                  **world: Any) -> None:
         if "episode_length" in world:
             raise ValueError("with action_space='primitives' an episode counts primitive "
@@ -87,6 +101,10 @@ class PrimitiveWorld:
         if call_reward not in CALL_REWARDS:
             raise ValueError(f"call_reward must be one of {list(CALL_REWARDS)}, got "
                              f"{call_reward!r}")
+        if not (np.isfinite(affordance_scale) and affordance_scale >= 0
+                and np.isfinite(affordance_tanh) and affordance_tanh > 0):
+            raise ValueError(f"affordance_scale must be >= 0 and affordance_tanh > 0, got "
+                             f"{affordance_scale!r} and {affordance_tanh!r}")
         # The control steps are never truncated: the episode is counted here, in calls.
         # The bonus is this world's (per call left); the inner world's would count control steps.
         self.inner = RobosuiteVec(num_envs, render_mode, episode_length=np.iinfo(np.int64).max,
@@ -99,6 +117,9 @@ class PrimitiveWorld:
         self.dense_weight = float(dense_reward)
         self.call_reward = call_reward
         self.success_bonus = bool(success_bonus)
+        self.affordance_scale = float(affordance_scale)
+        self.affordance_tanh = float(affordance_tanh)
+        self.affordance_thresholds = aff.thresholds_for(self.manipulation, affordance_thresholds)
         self.propositions = self.inner.propositions
         self.label_sets = self.inner.label_sets
         self.single_observation_space = self.inner.single_observation_space
@@ -109,6 +130,7 @@ class PrimitiveWorld:
         self.steps = np.zeros(n, dtype=np.int64)  # primitive calls this episode
         self.substeps = np.zeros(n, dtype=np.int64)  # control steps this episode
         self.reward = np.zeros(n, dtype=np.float32)  # raw R̃ of the last call (mean or sum)
+        self.affordance = np.ones(n, dtype=np.float32)  # the last call's affordance, in [0, 1]
         # The last call's primitive and the label id of each of its control steps (kept across
         # a reset, so that they describe the call that ended an episode too).
         self.last_primitive = ["" for _ in range(n)]
@@ -165,13 +187,29 @@ class PrimitiveWorld:
                              f"{(self.num_envs, prim.action_size())}, got {actions.shape}")
         decoded = [prim.decode(a) for a in actions]  # every action checked before any runs
         reward = np.empty(self.num_envs, dtype=np.float32)
+        afforded = np.ones(self.num_envs, dtype=np.float32)
         for i, (name, params) in enumerate(decoded):
+            if self.affordance_scale:  # where the objects are when the call starts (MAPLE)
+                afforded[i] = self.call_affordance(i, name, params)
             reward[i] = self._call(i, name, params)
         self.steps += 1
         self.reward = reward
+        self.affordance = afforded
         if self.dense_weight != 1.0:
             reward = (reward * self.dense_weight).astype(np.float32)
+        if self.affordance_scale:
+            reward = (reward - self.affordance_scale * (1.0 - afforded)).astype(np.float32)
         return reward, self._never, self.steps >= self.episode_length, self.inner.labels
+
+    def call_affordance(self, i: int, name: str, params: np.ndarray) -> float:
+        """MAPLE's affordance of calling ``name`` with ``params`` in env ``i`` now: 1 for a
+        primitive without a point (atomic, open), else how close its target (reach, grasp) or
+        start (push) is to where the task lets it act (:mod:`lotus.envs.robosuite.affordance`)."""
+        if name not in self.affordance_thresholds:
+            return 1.0
+        points = aff.centres(self.manipulation, self.inner.envs[i]).get(name)
+        return aff.affordance(self.config.position(np.asarray(params)[:3]), points,
+                              self.affordance_thresholds[name], self.affordance_tanh)
 
     def _call(self, i: int, name: str, params: np.ndarray) -> float:
         """Run primitive ``name`` in env ``i`` to its end (or to the control step that decides
