@@ -247,7 +247,7 @@ def test_a_label_that_holds_only_inside_a_call_still_progresses_the_task() -> No
     """Scripted labels per control step (the labelling replaced): `cube_grasped` holds at the
     2nd control step of a reach only; the formula is progressed with it all the same, and a
     label that decides the task at the 5th stops the call there and pays r_φ once."""
-    env = make()
+    env = make(affordance_scale=0.0)  # R̃ alone (the affordance: test_robosuite_affordance.py)
     _, info = env.reset(seed=5)
     phi = info["formula"]
     world = env.unwrapped.world
