@@ -421,3 +421,41 @@ def test_sac_with_lotus_trains_on_primitives_and_resumes_bit_identically(tmp_pat
     resumed = train(config(tmp_path / "cut"), resume=True)
     assert _learned(tmp_path / "cut") == _learned(tmp_path / "full")
     assert_same_weights(full.agent.state_dict(), resumed.agent.state_dict())
+
+
+@needs_robosuite
+@pytest.mark.parametrize("head", ["auto", "flat"])
+def test_sac_picks_its_head_from_the_config_and_resumes_bit_identically(tmp_path, head) -> None:
+    """``sac.policy_head``: ``auto`` is MAPLE's hierarchical head on primitives (its task
+    temperature and entropy logged), ``flat`` the tanh-Gaussian over the whole Box; both resume
+    bit-identically, here with the observation normaliser and MAPLE's reward scale on."""
+    from lotus.experiments.config import Config
+    from lotus.experiments.train import train
+    from lotus.rl.sac import Actor
+    from lotus.rl.sac_hybrid import HybridActor
+    from run_helpers import assert_same_weights
+
+    def config(out) -> Config:
+        return Config.from_dict({
+            "algo": {"name": "sac"},
+            "env": {"name": "stack", "num_envs": 1,
+                    "options": {"action_space": "primitives", "primitive_episode_length": 3}},
+            "encoder": {"name": "none"},
+            "sac": {"batch_size": 4, "learning_starts": 3, "buffer_size": 50, "utd_ratio": 1.0,
+                    "steps_per_iteration": 2, "actor_hidden": [16], "critic_hidden": [16],
+                    "policy_head": head, "normalize_obs": True, "reward_scale": 5.0},
+            "frames": 8, "seed": 0, "threads": 1, "checkpoint_every": 1, "out": str(out),
+            "log": {"progress": False, "tensorboard": False}})
+
+    full = train(config(tmp_path / "full"))
+    actor = full.agent.actor
+    assert isinstance(actor, HybridActor if head == "auto" else Actor)
+    last = full.history[-1]
+    assert last["gradient_steps"] > 0 and np.isfinite(last["q1_loss"])
+    assert ("task_alpha" in last and np.isfinite(last["task_entropy"])) == (head == "auto")
+    # The normaliser's statistics are the agent's: 8 observations acted on (+ the prior 1e-4).
+    assert float(full.agent.obs_normalizer.count) == pytest.approx(8 + 1e-4)
+    train(config(tmp_path / "cut"), stop_after=2)
+    resumed = train(config(tmp_path / "cut"), resume=True)
+    assert _learned(tmp_path / "cut") == _learned(tmp_path / "full")
+    assert_same_weights(full.agent.state_dict(), resumed.agent.state_dict())

@@ -77,6 +77,11 @@ def test_sac_is_built_from_the_algo_section(tmp_path):
      "config key 'ppo.lr' is set, but algo.name is 'sac'"),
     (["algo.name=sac", "env.name=zones", "sac.utd_ratio=0"], "config key 'sac'.*utd_ratio"),
     (["algo.name=sac", "env.name=zones", "sac.bach_size=8"], "unknown config key 'sac.bach_size'"),
+    (["algo.name=sac", "env.name=zones", "sac.policy_head=hierarchical"],
+     "'sac.policy_head': hierarchical needs a primitive action space"),
+    (["algo.name=sac", "env.name=zones", "sac.policy_head=maple"],
+     "config key 'sac'.*policy_head must be one of"),
+    (["algo.name=sac", "env.name=zones", "sac.reward_scale=0"], "config key 'sac'.*reward_scale"),
 ])
 def test_bad_algorithm_settings_are_named(tmp_path, overrides, message):
     with pytest.raises(ConfigError, match=message):
