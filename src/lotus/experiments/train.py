@@ -147,6 +147,12 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> R
     if resume and checkpoint_path.exists():
         state = ckpt.load(checkpoint_path)
         saved = Config.from_dict(state["config"])
+        if "policy_head" not in state["config"].get("sac", {}):
+            # A run from before sac.policy_head had the flat head, which "auto" would no
+            # longer build on primitives: it goes on with the head it was trained with.
+            saved.sac.policy_head = "flat"
+            if cfg.sac.policy_head == "auto":
+                cfg.sac.policy_head = "flat"
         _check_recorded(saved, checkpoint_path)
         cfg = _check_resume_config(saved, cfg)
     elif checkpoint_path.exists():
