@@ -459,3 +459,39 @@ def test_sac_picks_its_head_from_the_config_and_resumes_bit_identically(tmp_path
     resumed = train(config(tmp_path / "cut"), resume=True)
     assert _learned(tmp_path / "cut") == _learned(tmp_path / "full")
     assert_same_weights(full.agent.state_dict(), resumed.agent.state_dict())
+
+
+@needs_robosuite
+def test_a_primitive_run_from_before_the_policy_head_key_loads_and_resumes_with_its_flat_head(
+        tmp_path) -> None:
+    """Checkpoints written before ``sac.policy_head`` existed had the flat head on primitives;
+    ``auto`` (the default) would now build the hierarchical one. Loading and resuming such a run
+    keeps its flat head."""
+    from lotus.experiments import checkpoint as ckpt
+    from lotus.experiments.config import Config
+    from lotus.experiments.factories import load_agent
+    from lotus.experiments.train import train
+    from lotus.rl.sac import Actor
+
+    def config(head: str | None) -> Config:
+        sac = {"batch_size": 4, "learning_starts": 3, "buffer_size": 50,
+               "steps_per_iteration": 2, "actor_hidden": [16], "critic_hidden": [16]}
+        if head is not None:
+            sac["policy_head"] = head
+        return Config.from_dict({
+            "algo": {"name": "sac"},
+            "env": {"name": "stack", "num_envs": 1,
+                    "options": {"action_space": "primitives", "primitive_episode_length": 3}},
+            "encoder": {"name": "none"}, "sac": sac, "frames": 8, "seed": 0, "threads": 1,
+            "checkpoint_every": 1, "out": str(tmp_path / "old"),
+            "log": {"progress": False, "tensorboard": False}})
+
+    train(config("flat"), stop_after=2)
+    path = tmp_path / "old" / ckpt.CHECKPOINT
+    state = ckpt.load(path)
+    del state["config"]["sac"]["policy_head"]  # as an older lotus wrote it
+    ckpt.save(path, state)
+    agent, _ = load_agent(tmp_path / "old")
+    assert isinstance(agent.actor, Actor)
+    resumed = train(config(None), resume=True)  # the default, auto
+    assert resumed.frames == 8 and isinstance(resumed.agent.actor, Actor)
