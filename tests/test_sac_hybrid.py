@@ -149,18 +149,24 @@ def greedy_return(sac: SAC) -> float:
     return float(payoff(actions, x).mean())
 
 
-def test_the_update_regresses_on_the_closed_form_soft_target():
-    sac = bandit_sac("hierarchical")
+@pytest.mark.parametrize(("normalize_obs", "reward_scale"), [(False, 1.0), (True, 5.0)])
+def test_the_update_regresses_on_the_closed_form_soft_target(normalize_obs, reward_scale):
+    sac = bandit_sac("hierarchical", normalize_obs=normalize_obs, reward_scale=reward_scale)
     sac.cfg.learning_starts = 10**9
     sac.collect_and_learn(16)  # 128 transitions of random actions, no update
     batch = sac.buffer.sample(32, np.random.default_rng(0))
     agent, rng = sac.agent, torch.Generator().manual_seed(0)
     rng.set_state(sac.torch_rng.get_state())  # the draw the update's target will take
+    obs, next_obs = batch.obs, batch.next_obs
+    if normalize_obs:  # what the networks see: (x − mean) / std of the 128 observations
+        mean = float(sac.agent.obs_normalizer.mean)
+        std = float(torch.sqrt(sac.agent.obs_normalizer.var + 1e-8))
+        obs, next_obs = (obs - mean) / std, (next_obs - mean) / std
     with torch.no_grad():  # by hand, on the weights before the step
         none = torch.zeros(32, 0)
-        log_pi_c, params, log_pi_p = agent.actor.sample_all(batch.next_obs, none, rng)
+        log_pi_c, params, log_pi_p = agent.actor.sample_all(next_obs, none, rng)
         eye = torch.eye(3).expand(32, 3, 3)
-        nq = [torch.stack([head(torch.cat([net(batch.next_obs)[:, None]
+        nq = [torch.stack([head(torch.cat([net(next_obs)[:, None]
                                            .expand(32, 3, -1), eye, params], -1)[:, i])
                            .squeeze(-1) for i in range(3)], 1)
               for net, head in ((sac.critic_target.obs_net, sac.critic_target.q1),
@@ -169,8 +175,8 @@ def test_the_update_regresses_on_the_closed_form_soft_target():
         shifted = log_pi_p + torch.tensor([-1.0, 0.0, -1.0])
         value = (log_pi_c.exp() * (torch.min(*nq) - float(sac.task_alpha) * log_pi_c
                                    - float(sac.alpha) * shifted)).sum(-1)
-        target = batch.rewards + sac.cfg.gamma * (1 - batch.terminated) * value
-        q1, _ = agent.critic(batch.obs, none, agent.actor.from_env(batch.actions))
+        target = reward_scale * batch.rewards + sac.cfg.gamma * (1 - batch.terminated) * value
+        q1, _ = agent.critic(obs, none, agent.actor.from_env(batch.actions))
     stats = sac.update(batch)
     torch.testing.assert_close(stats["q1_loss"], ((q1 - target) ** 2).mean())
     # The temperatures: α_c towards 0.5 log 3, α_p towards −1 per parameter used.
