@@ -37,6 +37,18 @@ def test_the_panels_hold_the_runs_losses_norms_and_scales(lotus_run):
     assert "psi_norm" not in dict((t, c) for t, c, _ in panels_of(rows))["learned scales"]
 
 
+def test_a_hierarchical_sac_run_has_its_q_values_and_task_temperature_panels():
+    nan = math.nan
+    row = {"frames": 1.0, "return": 0.0, "q1": -1.0, "q2": -1.1, "q1_loss": 0.1,
+           "task_alpha_loss": 0.0, "critic_grad_norm": 1.0, "entropy": -2.0, "alpha": 0.01,
+           "task_entropy": 0.2, "task_alpha": 0.02, "primitive_max_prob": 0.9, "psi_norm": nan}
+    panels = {title: columns for title, columns, _ in panels_of([row])}
+    assert panels["Q values"] == ["q1", "q2"]
+    assert {"q1_loss", "task_alpha_loss"} <= set(panels["losses"])
+    assert panels["learned scales"] == ["entropy", "alpha", "task_entropy", "task_alpha",
+                                        "primitive_max_prob"]
+
+
 def test_lotus_plot_writes_a_png_and_names_a_missing_run(lotus_run, tmp_path, capsys):
     out = tmp_path / "c.png"
     assert main(["plot", str(lotus_run), "--out", str(out)]) == 0

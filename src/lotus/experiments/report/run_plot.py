@@ -2,8 +2,9 @@
 trusting a result (``lotus plot RUN``); or several runs side by side, one panel per column
 (``lotus plot RUN RUN ... --columns success_rate,psi_norm``).
 
-Four panels against frames: the episode statistics (success rate, return), every loss column,
-every gradient norm (log scale), and the learned scales (the action entropy, SAC's temperature α,
+Panels against frames: the episode statistics (success rate, return), every loss column, SAC's
+Q values, every gradient norm (log scale), and the learned scales (the action entropy, SAC's
+temperature α, the hierarchical head's task entropy, α_c and largest primitive probability,
 LOTUS's ϱ and ‖ψ̂‖). Columns a run does not log are left out, so the same figure serves PPO, SAC
 and every encoder.
 """
@@ -18,8 +19,13 @@ from lotus.experiments.logger import read_csv
 PANELS = (
     ("episodes", lambda c: c in ("success_rate", "return", "discounted_return"), False),
     ("losses", lambda c: c == "loss" or c.endswith("_loss") or c.startswith("rep_"), False),
+    # SAC's critics (absent for PPO): a runaway shows here first.
+    ("Q values", lambda c: c in ("q1", "q2"), False),
     ("gradient norms", lambda c: "grad_norm" in c, True),
-    ("learned scales", lambda c: c in ("entropy", "alpha", "psi_norm")
+    # The hierarchical SAC head's task entropy, temperature and its policy's largest
+    # primitive probability (a collapse onto one primitive reads 1) join SAC's α and entropy.
+    ("learned scales", lambda c: c in ("entropy", "alpha", "psi_norm", "task_entropy",
+                                       "task_alpha", "primitive_max_prob")
      or c.startswith("task_std_"), False),
 )
 
