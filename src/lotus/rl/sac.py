@@ -6,6 +6,10 @@ temperature loss, Polyak averaging) → the networks → collecting and learning
 The algorithm is SAC with twin Q critics, target critics averaged by Polyak, a tanh-squashed
 Gaussian actor and an automatically tuned entropy temperature α (target entropy −|A|), the
 published defaults: γ 0.99, τ 0.005, Adam at 3e-4, batch 256, one gradient step per env frame.
+On a primitive action space the actor is MAPLE's hierarchical one instead (``sac.policy_head``,
+``lotus.rl.sac_hybrid``: a categorical over primitives and a tanh-Gaussian per primitive, two
+temperatures, the soft value summed over the primitives); ``sac.reward_scale`` and
+``sac.normalize_obs`` (``lotus.rl.sac_normalize``) act on every sampled batch (``_prepare``).
 
 The task: the task encoder (any ``TaskEncoder``) belongs to the critic. The critic loss trains it,
 the actor sees its embedding detached, and the critics' targets use a target copy of it averaged
@@ -523,6 +527,9 @@ class SAC:
     @property
     def task_alpha(self) -> torch.Tensor:
         """The hierarchical head's task temperature α_c."""
+        if self.hybrid is None:
+            raise AttributeError("SAC.task_alpha: only the hierarchical head (sac.policy_head) "
+                                 "has a task temperature")
         return self.log_alpha_task.detach().exp()
 
     def reset(self, seed: int | None = None) -> None:
