@@ -432,3 +432,36 @@ def test_cost_measures_every_encoder_and_the_report_includes_it(sweep, tmp_path)
                  "--reference", "rgcn", "--no-embeddings"]) == 0
     assert "Seconds per PPO update" in (report / "report.md").read_text()
     assert (report / "cost.csv").is_file()
+
+
+def test_the_software_of_each_table_is_shown_and_a_mixed_install_warned(sweep, tmp_path,
+                                                                       capsys):
+    from importlib import metadata
+
+    copy = _copy(sweep, tmp_path)
+    out = tmp_path / "rep"
+    assert main(["report", str(copy), "--no-embeddings", "--out", str(out)]) == 0
+    assert "warning" not in capsys.readouterr().out  # one install: nothing to warn of
+    text = (out / "software.md").read_text()
+    assert "### LetterWorld, Avoidance (2 runs)" in text
+    assert f"| torch | {metadata.version('torch')} |" in text
+    assert f"| numpy | {metadata.version('numpy')} |" in text
+    assert "| torch_threads | 1 |" in text and "**warning**" not in text
+    # One run on another NumPy: the table pools two installs, and the report says so.
+    path = copy / "runs" / "rgcn-avoidance-s1" / "run.json"
+    record = json.loads(path.read_text())
+    record["software"]["packages"]["numpy"] = "1.26.4"
+    path.write_text(json.dumps(record))
+    assert main(["report", str(copy), "--no-embeddings", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    line = (f"LetterWorld, Avoidance: runs on different numpy versions pooled in one table: "
+            f"1.26.4 (1 runs), {metadata.version('numpy')} (1 runs)")
+    assert f"warning: {line}" in printed
+    assert line in (out / "software.md").read_text() and line in (out / "report.md").read_text()
+    # A run recorded before run.json had the field: "unknown", and no warning for it alone.
+    del record["software"]
+    path.write_text(json.dumps(record))
+    assert main(["report", str(copy), "--no-embeddings", "--out", str(out)]) == 0
+    assert "warning" not in capsys.readouterr().out
+    text = (out / "software.md").read_text()
+    assert f"| torch | {metadata.version('torch')} (1), unknown (1) |" in text

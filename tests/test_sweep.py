@@ -215,3 +215,35 @@ def test_the_shipped_sweep_files_are_valid(path: Path) -> None:
     for task_type, split in sorted(samplers):  # each split draws tasks over the env's letters
         task = split_sampler(spec.env, task_type, split).sample(np.random.default_rng(0))
         check_task(task, vocab.propositions, spec.env)  # raises for a task the env cannot pose
+
+
+# --------------------------------------------------------------------------- provenance
+
+
+def test_run_json_records_the_software_the_run_ran_on(finished: Path, tmp_path: Path) -> None:
+    import platform
+    from importlib import metadata
+
+    import torch
+
+    for run_id in ("none-avoidance-s1", "rgcn-avoidance-s1"):
+        info = json.loads((finished / "runs" / run_id / "run.json").read_text())["software"]
+        assert info["python"] == platform.python_version()
+        assert info["platform"] == platform.platform() and info["cpu"]
+        for name in ("torch", "numpy", "mujoco", "gymnasium", "torch-geometric",
+                     "gymnasium-robotics"):
+            assert info["packages"][name] == metadata.version(name), name
+        assert info["cpu_capability"] == torch.backends.cpu.get_cpu_capability()
+        assert (info["torch_threads"], info["device"]) == (1, "cpu")  # the config's threads
+    # The thread count is the run's, not whatever this process had before it: a run of 2
+    # threads records 2, though the process was left at 1 by the run before.
+    spec = parse_sweep({**TINY, "encoders": ["none"], "frames": 256,
+                        "base": {**TINY["base"], "threads": 2}})
+    (run,) = spec.runs(tmp_path)
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        record = run_one(run, 2, 0)
+    finally:
+        torch.set_num_threads(before)
+    assert record["status"] == "done" and record["software"]["torch_threads"] == 2

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import re
+from importlib import metadata
 
 import numpy as np
 import pytest
@@ -51,6 +52,11 @@ def test_eval_writes_json(run_dir, tmp_path, capsys):
     printed = json.loads(capsys.readouterr().out)
     assert printed["success_rate"] == result["success_rate"]
     assert result["episodes"] == 12 and result["tasks"] == "Eventually_3_3_1_1"
+    # The install and threads it ran on (lotus.experiments.provenance), as a sweep's run.json.
+    software = result["software"]
+    assert software["packages"]["torch"] == metadata.version("torch")
+    assert software["packages"]["mujoco"] == metadata.version("mujoco")
+    assert (software["torch_threads"], software["device"]) == (1, "cpu")
     for key in ("return", "discounted_return", "steps_to_success", "episode_length"):
         assert set(result[key]) == {"mean", "std"}
     records = result["records"]

@@ -94,6 +94,7 @@ def eval_main(argv: Sequence[str]) -> int:
     from lotus.api import load
     from lotus.experiments.config import _parse_scalar
     from lotus.experiments.factories import configure_torch
+    from lotus.experiments.provenance import software
 
     args = _eval_parser().parse_args(list(argv))
     if args.episodes <= 0:
@@ -116,6 +117,7 @@ def eval_main(argv: Sequence[str]) -> int:
                               keep_episodes=args.keep_episodes, env_options=env_options)
     result["run_dir"] = str(args.run_dir)
     result["encoder"] = trained.config.encoder.name
+    result["software"] = software(trained.config.device)
     tasks = "".join(c if c.isalnum() or c in "_-" else "_" for c in result["tasks"])[:40]
     path = Path(args.json_path or Path(args.run_dir) / f"eval-{tasks}-s{args.seed}.json")
     path.parent.mkdir(parents=True, exist_ok=True)

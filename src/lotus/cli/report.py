@@ -3,7 +3,9 @@
 Writes under ``--out`` (default ``<first sweep>/report``): ``report.md`` (everything, with links),
 ``generalisation.md/.csv`` (Table III), ``significance.md/.csv`` (Tables V-VI), ``curves.png/.svg``
 (+ ``curves.csv``, Fig. 4), ``embeddings.png/.csv`` (Fig. 9), ``long.md/.csv`` (Table XIII) and a
-copy of ``cost.md`` (Tables XI-XII) when a cost folder is given or found at ``<sweep>/cost``.
+copy of ``cost.md`` (Tables XI-XII) when a cost folder is given or found at ``<sweep>/cost``,
+and ``software.md`` (the versions each table's runs ran on; a warning, printed too, where one
+table pools runs of different versions).
 ``--paper`` sets the paper's Table III numbers (:mod:`lotus.experiments.report.paper`) beside ours.
 """
 
@@ -15,7 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from lotus.experiments.report import curves, embeddings, significance, tables
+from lotus.experiments.report import curves, embeddings, significance, software, tables
 from lotus.experiments.report.collect import Incomplete, Sweep, label, load_sweeps, order_methods
 
 
@@ -224,12 +226,31 @@ def report_main(argv: Sequence[str]) -> int:
                         "put one at `<sweep>/cost`): `lotus cost --env letterworld --env zones "
                         "--updates 10 --out <sweep>/cost`.")
 
+    # 7. Software: what each table's runs ran on (run.json's software; docs/results.md §8)
+    warnings = software.version_warnings(sweep)
+    software_md = software.software_markdown(sweep) or "No finished runs."
+    warning_md = "".join(f"- **warning**: {w}\n" for w in warnings)  # "" when none
+    (out / "software.md").write_text("## Software\n\n" + (warning_md + "\n" if warnings else "")
+                                     + f"{software_md}\n\n{SOFTWARE_NOTE}\n")
+    sections.append(f"## 7. Software\n\n{software_md}\n\n{SOFTWARE_NOTE}\n\n"
+                    "File: [software.md](software.md)")
+
     text = [f"# Report: {', '.join(str(s) for s in args.sweeps)}", "", _summary_md(info), "",
-            incomplete, "", *(s + "\n" for s in sections)]
+            *([warning_md] if warnings else []), incomplete, "", *(s + "\n" for s in sections)]
     (out / "report.md").write_text("\n".join(text))
+    for warning in warnings:
+        print(f"warning: {warning}")
     print(f"wrote {out / 'report.md'} ({info['runs']} finished runs, "
           f"{info['not_finished']} not finished)")
     return 0
+
+
+SOFTWARE_NOTE = ("Per table (env and task type), what its runs ran on, from each run.json's "
+                 "`software` (`lotus.experiments.provenance`); a value with a count in brackets "
+                 "where the runs differ. `unknown`: a run recorded before run.json had the field "
+                 "(its install cannot be recovered); such runs raise no warning. A warning marks "
+                 "a table whose runs recorded different versions of Python or of a package: "
+                 "their spread is then not only the seeds'.")
 
 
 GEN_NOTE = ("Mean ± std of the total return over the evaluation episodes of all seeds pooled "

@@ -6,7 +6,8 @@ Layout of a sweep folder::
     <out>/runs/<run_id>/             one `lotus train` folder per run (config.yaml, progress.csv,
                                      checkpoint.pt) plus
         eval/<split>.json            summary + per-episode records (env, episode, task, return ...)
-        run.json                     status, frames, train seconds, peak memory, eval summaries
+        run.json                     status, frames, train seconds, peak memory, eval summaries,
+                                     the software it ran on (lotus.experiments.provenance)
         error.txt                    the traceback of a failed attempt
 
 A run whose ``run.json`` says ``done`` for the sweep's frames and splits is skipped; an interrupted
@@ -86,12 +87,16 @@ def run_one(run: RunSpec, episodes: int, eval_seed: int, eval_num_envs: int | No
 
     from lotus.experiments.evaluate import evaluate
     from lotus.experiments.factories import configure_torch
+    from lotus.experiments.provenance import software
     from lotus.experiments.train import train
     from lotus.ltl.automaton import AutomatonTooLargeError
 
     cfg = run.build_config()
     if device is not None:
         cfg.device = device
+    # Before the record, so that it holds the thread count this run trains with (train sets the
+    # same again).
+    configure_torch(cfg)
     run_dir = Path(cfg.out)
     run_dir.mkdir(parents=True, exist_ok=True)
     base = {"run_id": run.run_id, "encoder": run.encoder, "task_type": run.task_type,
@@ -99,7 +104,9 @@ def run_one(run: RunSpec, episodes: int, eval_seed: int, eval_num_envs: int | No
             "tasks": cfg.env.tasks, "target_frames": cfg.frames, "pid": os.getpid(),
             "host": socket.gethostname(),
             # Which code ran it, when the sweep is run from a frozen copy (docs/results.md).
-            "code": os.environ.get("LOTUS_CODE_VERSION")}
+            "code": os.environ.get("LOTUS_CODE_VERSION"),
+            # And which install: a resumed run records the process that finished it.
+            "software": software(cfg.device)}
     write_json(run_dir / RUN_RECORD, {**base, "status": "running", "started": time.time()})
     try:
         result = train(cfg, resume=(run_dir / CHECKPOINT).exists())
