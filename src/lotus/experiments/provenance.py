@@ -71,3 +71,14 @@ def field_value(record: dict[str, Any], field: str) -> str:
             return UNKNOWN
         return "not installed" if packages[field] is None else str(packages[field])
     return UNKNOWN if info.get(field) is None else str(info[field])
+
+
+def versions_line() -> str:
+    """One line of the installed versions (scripts/install.sh prints it)."""
+    versions = package_versions()
+    return ", ".join([f"python {platform.python_version()}",
+                      *(f"{name} {versions[name] or 'not installed'}" for name in PACKAGES)])
+
+
+if __name__ == "__main__":  # python -m lotus.experiments.provenance
+    print(f"installed: {versions_line()}")
