@@ -1,0 +1,21 @@
+name: dexart-toilet
+env: toilet
+encoders:
+- none
+- rgtn
+- lotus
+seeds:
+- 1
+- 2
+- 3
+frames: 400000
+base:
+  log:
+    tensorboard: false
+  checkpoint_every: 20
+eval:
+  episodes: 100
+  seed: 0
+  splits:
+  - seen
+  - unseen
