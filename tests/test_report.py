@@ -436,12 +436,16 @@ def test_cost_measures_every_encoder_and_the_report_includes_it(sweep, tmp_path)
 
 def test_the_software_of_each_table_is_shown_and_a_mixed_install_warned(sweep, tmp_path,
                                                                        capsys):
+    import platform
     from importlib import metadata
 
     copy = _copy(sweep, tmp_path)
     out = tmp_path / "rep"
     assert main(["report", str(copy), "--no-embeddings", "--out", str(out)]) == 0
-    assert "warning" not in capsys.readouterr().out  # one install: nothing to warn of
+    printed = capsys.readouterr().out
+    assert "warning" not in printed  # one install: nothing to warn of
+    assert (f"software, LetterWorld, Avoidance (2 runs): python {platform.python_version()}; "
+            f"torch {metadata.version('torch')}; numpy {metadata.version('numpy')};") in printed
     text = (out / "software.md").read_text()
     assert "### LetterWorld, Avoidance (2 runs)" in text
     assert f"| torch | {metadata.version('torch')} |" in text

@@ -146,7 +146,9 @@ def test_a_failing_run_is_recorded_and_the_others_go_on(tmp_path: Path) -> None:
         ("none-broken-avoidance-s1", "failed"), ("none-avoidance-s1", "done")]
     assert records[1]["frames"] == 64 and set(records[1]["eval"]) == {"iid"}
     failed = tmp_path / "runs" / "none-broken-avoidance-s1"
-    assert "no_such" in json.loads((failed / "run.json").read_text())["error"]
+    failed_record = json.loads((failed / "run.json").read_text())
+    assert "no_such" in failed_record["error"]
+    assert failed_record["software"]["packages"]["torch"]  # what it failed on, too
     assert "Traceback" in (failed / "error.txt").read_text()
 
 

@@ -238,6 +238,8 @@ def report_main(argv: Sequence[str]) -> int:
     text = [f"# Report: {', '.join(str(s) for s in args.sweeps)}", "", _summary_md(info), "",
             *([warning_md] if warnings else []), incomplete, "", *(s + "\n" for s in sections)]
     (out / "report.md").write_text("\n".join(text))
+    for line in software.version_lines(sweep):
+        print(f"software, {line}")
     for warning in warnings:
         print(f"warning: {warning}")
     print(f"wrote {out / 'report.md'} ({info['runs']} finished runs, "

@@ -94,9 +94,6 @@ def run_one(run: RunSpec, episodes: int, eval_seed: int, eval_num_envs: int | No
     cfg = run.build_config()
     if device is not None:
         cfg.device = device
-    # Before the record, so that it holds the thread count this run trains with (train sets the
-    # same again).
-    configure_torch(cfg)
     run_dir = Path(cfg.out)
     run_dir.mkdir(parents=True, exist_ok=True)
     base = {"run_id": run.run_id, "encoder": run.encoder, "task_type": run.task_type,
@@ -104,9 +101,7 @@ def run_one(run: RunSpec, episodes: int, eval_seed: int, eval_num_envs: int | No
             "tasks": cfg.env.tasks, "target_frames": cfg.frames, "pid": os.getpid(),
             "host": socket.gethostname(),
             # Which code ran it, when the sweep is run from a frozen copy (docs/results.md).
-            "code": os.environ.get("LOTUS_CODE_VERSION"),
-            # And which install: a resumed run records the process that finished it.
-            "software": software(cfg.device)}
+            "code": os.environ.get("LOTUS_CODE_VERSION")}
     write_json(run_dir / RUN_RECORD, {**base, "status": "running", "started": time.time()})
     try:
         result = train(cfg, resume=(run_dir / CHECKPOINT).exists())
@@ -135,11 +130,14 @@ def run_one(run: RunSpec, episodes: int, eval_seed: int, eval_num_envs: int | No
         record = {**base, "status": "done", "frames": result.frames, "updates": result.updates,
                   "train_seconds": train_seconds,
                   "seconds_per_update": train_seconds / max(result.updates, 1),
-                  "peak_rss_mb": peak_rss_mb(), "eval": evals, "finished": time.time()}
+                  "peak_rss_mb": peak_rss_mb(), "eval": evals, "finished": time.time(),
+                  # And which install, after train set the run's thread count: a resumed run
+                  # records the process that finished it.
+                  "software": software(cfg.device)}
     except Exception as error:
         (run_dir / "error.txt").write_text(traceback.format_exc())
         record = {**base, "status": "failed", "error": f"{type(error).__name__}: {error}",
-                  "finished": time.time()}
+                  "finished": time.time(), "software": software(cfg.device)}
     write_json(run_dir / RUN_RECORD, record)
     return record
 

@@ -40,6 +40,23 @@ def version_warnings(sweep: Sweep) -> list[str]:
     return warnings
 
 
+def _cell(values: Counter[str]) -> str:
+    """The one value, or each value with its number of runs."""
+    if len(values) == 1:
+        return next(iter(values))
+    return ", ".join(f"{v} ({n})" for v, n in sorted(values.items()))
+
+
+def version_lines(sweep: Sweep) -> list[str]:
+    """One line per table: the versions its runs ran on (what `lotus report` prints)."""
+    lines = []
+    for env, task_type in sweep.groups():
+        runs = sweep.select(env, task_type)
+        versions = "; ".join(f"{field} {_cell(_values(runs, field))}" for field in VERSION_FIELDS)
+        lines.append(f"{group_title(env, task_type)} ({len(runs)} runs): {versions}")
+    return lines
+
+
 def software_markdown(sweep: Sweep) -> str:
     """Per table (env and task type) the values each field took over its runs, with how many
     runs had each when they differ."""
@@ -49,11 +66,6 @@ def software_markdown(sweep: Sweep) -> str:
         lines = [f"### {group_title(env, task_type)} ({len(runs)} runs)", "",
                  "| | runs |", "|---|---|"]
         for field in FIELDS:
-            values = _values(runs, field)
-            if len(values) == 1:
-                cell = next(iter(values))
-            else:
-                cell = ", ".join(f"{v} ({n})" for v, n in sorted(values.items()))
-            lines.append(f"| {field} | {cell} |")
+            lines.append(f"| {field} | {_cell(_values(runs, field))} |")
         blocks.append("\n".join(lines))
     return "\n\n".join(blocks)
