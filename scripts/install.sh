@@ -13,8 +13,9 @@ fi
 stamp=.venv/.lotus-installed
 if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ] || [ "$LOCK" -nt "$stamp" ]; then
     # torch is pinned to the CPU build (the lock says +cpu); an open range would pull a CUDA
-    # build. The lock makes a fresh clone install what the committed results were made with:
-    # a newer MuJoCo, NumPy or PyG within pyproject's ranges changes a run's numbers.
+    # build. The lock makes a fresh clone install the versions the project's venv has (and the
+    # run.json of every run since issue 38 records): another version within pyproject's ranges
+    # can change a run's numbers (docs/results.md §8).
     .venv/bin/python -m pip install --quiet -c "$LOCK" -e ".[test,robosuite]"
     touch "$stamp"
 fi

@@ -1,8 +1,9 @@
 """The software and hardware a run ran on, recorded in ``run.json`` and ``lotus eval``'s JSON.
 
 A committed number can only be told apart from seed noise when the install that made it is known:
-PPO's updates on the CPU move by ~1e-5 between BLAS code paths, thread counts and CPUs, and Adam
-makes such differences grow into different runs within a few updates (docs/results.md §8).
+PPO's first update on the CPU moves by ~1e-5 between torch's or MKL's vector code paths (which
+another CPU picks) and its second between thread counts, and Adam grows such differences into
+different runs within a few updates (docs/results.md §8).
 Versions are read with :mod:`importlib.metadata`, so nothing is imported for them (robosuite in
 particular is slow to import and prints warnings).
 """
