@@ -5,8 +5,9 @@
 
 Walks the installed distributions' own requirements from lotus-rl's, so what is in the venv for
 other reasons (stable-baselines3, a dev tool) stays out, and so does lotus-rl itself. The lock is
-used by scripts/install.sh as pip constraints (``-c``): a fresh clone installs the versions the
-committed results were made with, while pyproject.toml keeps its ranges for the wheel's users.
+used by scripts/install.sh as pip constraints (``-c``): a fresh clone installs the versions of
+the venv it was written from (recorded in the run.json of every run since issue 38), while
+pyproject.toml keeps its ranges for the wheel's users.
 """
 
 from __future__ import annotations
