@@ -6,7 +6,8 @@ Layout of a sweep folder::
     <out>/runs/<run_id>/             one `lotus train` folder per run (config.yaml, progress.csv,
                                      checkpoint.pt) plus
         eval/<split>.json            summary + per-episode records (env, episode, task, return ...)
-        run.json                     status, frames, train seconds, peak memory, eval summaries
+        run.json                     status, frames, train seconds, peak memory, eval summaries,
+                                     the software it ran on (lotus.experiments.provenance)
         error.txt                    the traceback of a failed attempt
 
 A run whose ``run.json`` says ``done`` for the sweep's frames and splits is skipped; an interrupted
@@ -87,6 +88,7 @@ def run_one(run: RunSpec, episodes: int, eval_seed: int, eval_num_envs: int | No
 
     from lotus.experiments.evaluate import evaluate
     from lotus.experiments.factories import configure_torch
+    from lotus.experiments.provenance import software
     from lotus.experiments.train import train
     from lotus.ltl.automaton import AutomatonTooLargeError
 
@@ -129,11 +131,14 @@ def run_one(run: RunSpec, episodes: int, eval_seed: int, eval_num_envs: int | No
         record = {**base, "status": "done", "frames": result.frames, "updates": result.updates,
                   "train_seconds": train_seconds,
                   "seconds_per_update": train_seconds / max(result.updates, 1),
-                  "peak_rss_mb": peak_rss_mb(), "eval": evals, "finished": time.time()}
+                  "peak_rss_mb": peak_rss_mb(), "eval": evals, "finished": time.time(),
+                  # And which install, after train set the run's thread count: a resumed run
+                  # records the process that finished it.
+                  "software": software(cfg.device)}
     except Exception as error:
         (run_dir / "error.txt").write_text(traceback.format_exc())
         record = {**base, "status": "failed", "error": f"{type(error).__name__}: {error}",
-                  "finished": time.time()}
+                  "finished": time.time(), "software": software(cfg.device)}
     write_json(run_dir / RUN_RECORD, record)
     return record
 
