@@ -643,3 +643,41 @@ def test_hgt_relation_linears_compute_pygs_hetero_linear() -> None:
         torch.testing.assert_close(a, b)
     assert all(isinstance(m, _SegmentLoopLinear) for conv in _make("hgt").convs
                for m in (conv.k_rel, conv.v_rel))
+
+
+# --------------------------------------------------------------------------- fixed weights
+
+
+def test_rgtn_reuses_its_fixed_weights_without_grad_with_the_same_values(monkeypatch) -> None:
+    """Inside ``reusing(fixed_weights())`` a no-grad forward takes the composed layer weights as
+    given (lean_weights is not called) and gives bit-identical outputs; a forward with grad
+    builds them from the parameters again, so every parameter still gets its gradient."""
+    from lotus.encoders import rgtn_lean
+
+    enc = _make("rgtn")
+    ids = _batch(size=60)
+    with torch.inference_mode():
+        fresh = enc.encode_ids(ids)
+        fixed = enc.fixed_weights()
+    assert fixed is not None and len(fixed) == len(enc.layers)
+    calls = []
+    original = rgtn_lean.lean_weights
+    monkeypatch.setattr(rgtn_lean, "lean_weights", lambda layers: calls.append(1)
+                        or original(layers))
+    with enc.reusing(fixed), torch.inference_mode():
+        reused = enc.encode_ids(ids)
+    assert calls == []  # the guarded reuse: no composition in the forward
+    assert torch.equal(reused, fresh)
+    with enc.reusing(fixed):
+        out = enc.encode_ids(ids)
+    assert calls == [1]  # with grad: composed from the parameters
+    out.square().sum().backward()
+    assert all(p.grad is not None for p in enc.parameters())
+    assert enc._fixed is None  # reusing() puts the previous value back
+
+
+def test_encoders_without_fixed_weights_give_none() -> None:
+    assert _make("rgcn").fixed_weights() is None
+    enc = _make("rgtn")
+    enc.lean = False  # the PyG reference layers compose nothing
+    assert enc.fixed_weights() is None

@@ -421,3 +421,37 @@ def test_a_long_run_over_fresh_tasks_keeps_only_the_formulas_it_still_needs():
         live.append(interned_count())
     assert episodes > 120  # a few dozen formulas each: thousands built over the run
     assert max(live[4:]) < 1.5 * live[3]  # no growth with the episodes
+
+
+def test_the_rollout_cache_composes_rgtn_weights_once_until_cleared(monkeypatch) -> None:
+    """``TaskEmbeddingCache`` takes the encoder's fixed weights at its first encoding and reuses
+    them for every later batch of new formulas until ``clear()`` (the weights are as fixed as
+    its cached embeddings); its embeddings equal a direct encoding bit for bit."""
+    from lotus.encoders import rgtn_lean
+    from lotus.ltl.samplers import make_sampler
+    from lotus.rl.agent import TaskEmbeddingCache
+
+    letters = list("abcdefghijkl")
+    rng = np.random.default_rng(3)
+    formulas = list(dict.fromkeys(make_sampler("Eventually_1_5_1_4", letters).sample(rng)
+                                  for _ in range(30)))
+    ids = np.array([f.id for f in formulas], dtype=np.int64)
+    torch.manual_seed(0)
+    agent = Agent((1,), gym.spaces.Discrete(5), encoders.make("rgtn", Vocabulary(letters)))
+    cache = TaskEmbeddingCache(agent)
+    calls = []
+    original = rgtn_lean.lean_weights
+    monkeypatch.setattr(rgtn_lean, "lean_weights", lambda layers: calls.append(1)
+                        or original(layers))
+    parts = [cache(ids[:10]), cache(ids[5:20]), cache(ids[20:])]  # three encodings of new ids
+    assert calls == [1]
+    with torch.inference_mode():  # the same batches of new formulas, encoded directly
+        direct = [agent.embed_tasks(ids[:10]), agent.embed_tasks(ids[10:20]),
+                  agent.embed_tasks(ids[20:])]
+    assert len(calls) == 4  # a direct encoding composes them itself
+    assert torch.equal(parts[0], direct[0])
+    assert torch.equal(parts[1], torch.cat([direct[0][5:], direct[1]]))
+    assert torch.equal(parts[2], direct[2])
+    cache.clear()
+    cache(ids[:3])
+    assert len(calls) == 5  # new weights may follow a clear(): composed again

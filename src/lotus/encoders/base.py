@@ -13,7 +13,8 @@ the disjoint union of trees and about a quarter of its nodes on a PPO minibatch.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -161,6 +162,9 @@ class TaskEncoder(nn.Module, ABC):
     num_edge_types: ClassVar[int] = NUM_EDGE_TYPES
     # True where root states depend only on each root's subtree: prepare() then gives the DAG.
     uses_dag: bool = False
+    # What fixed_weights() returned, while a ``reusing`` block runs (a class default, so
+    # subclasses need not set it).
+    _fixed: Any = None
 
     def __init__(self, vocab: Vocabulary, output_dim: int) -> None:
         super().__init__()
@@ -181,6 +185,28 @@ class TaskEncoder(nn.Module, ABC):
     @abstractmethod
     def forward(self, inputs: Any) -> Tensor:
         """``Tensor[D, output_dim]``, one row per distinct formula of ``inputs``."""
+
+    def fixed_weights(self) -> Any:
+        """Tensors ``forward`` derives from the weights alone (RGTN's composed layer weights),
+        for forwards that run inside ``reusing(...)`` without grad while the weights do not
+        change (one rollout: ``lotus.rl.agent.TaskEmbeddingCache``); None where there are
+        none. Recomputing them is the same arithmetic, so reusing them changes no value."""
+        return None
+
+    @contextmanager
+    def reusing(self, fixed: Any) -> Iterator[None]:
+        """Forwards inside this block without grad may use ``fixed`` (``fixed_weights()`` taken
+        since the weights last changed) instead of deriving it again."""
+        previous, self._fixed = self._fixed, fixed
+        try:
+            yield
+        finally:
+            self._fixed = previous
+
+    def fixed_for_forward(self) -> Any:
+        """The ``fixed_weights()`` a forward may use now: only without grad (a forward with
+        grad must build them from the parameters, or their gradients would be lost)."""
+        return None if torch.is_grad_enabled() else self._fixed
 
     @property
     def device(self) -> torch.device:

@@ -188,7 +188,9 @@ class RGTN(TaskEncoder):
                 h = h.index_select(0, order)
                 rows = within[::-1]  # layer l runs on the nodes within depth - l of a root
             plan = rgtn_lean.lean_plan(self.layers[0], edge_slots(children, h.dtype))
-            weights = rgtn_lean.lean_weights(self.layers)
+            weights = self.fixed_for_forward()
+            if weights is None:
+                weights = rgtn_lean.lean_weights(self.layers)
             for layer, w, n in zip(self.layers, weights, rows, strict=True):
                 h = rgtn_lean.lean_layer(layer, h, plan, w, n)
             h = self.norm_out(h)
@@ -200,6 +202,14 @@ class RGTN(TaskEncoder):
         for layer in self.layers:  # the graph is the same in every layer: group its edges once
             h = layer(h, inputs, all_edges, groups)
         return self.out(graph_readout(self.norm_out(h), inputs, self.readout_kind))
+
+    def fixed_weights(self) -> list[rgtn_lean.LeanWeights] | None:
+        """The lean layers' composed weights: ~1 ms of ops per forward, which a rollout's
+        ~80 small encodings (each step's new formulas) would otherwise repeat with the same
+        weights."""
+        if not self.lean or not all(rgtn_lean.supports(layer) for layer in self.layers):
+            return None
+        return rgtn_lean.lean_weights(self.layers)
 
     def keep_attention(self, keep: bool = True) -> None:
         """Store each attention layer's last weights in ``.last_attention`` (for inspection)."""

@@ -256,6 +256,11 @@ class TaskEmbeddingCache:
         self._chunks: list[torch.Tensor] = []
         self._table: torch.Tensor | None = None
         self._formulas: set[Formula] = set()
+        # The encoder's weight-derived tensors (TaskEncoder.fixed_weights), taken at the first
+        # encoding after clear() and reused by every later one until the next clear(): the
+        # weights are as fixed as the cached embeddings assume.
+        self._fixed: Any = None
+        self._fixed_taken = False
 
     def hold(self, task_ids: np.ndarray) -> None:
         """Keep the formulas with these (observed) ids alive until :meth:`clear`."""
@@ -266,6 +271,7 @@ class TaskEmbeddingCache:
         self._chunks.clear()
         self._table = None
         self._formulas.clear()
+        self._fixed, self._fixed_taken = None, False
 
     def __len__(self) -> int:
         return len(self._row)
@@ -284,10 +290,20 @@ class TaskEmbeddingCache:
             new = list(dict.fromkeys(i for i, r in zip(ids, rows, strict=True) if r == -1))
             for i in new:
                 row[i] = len(row)
-            self._chunks.append(agent.embed_tasks(np.asarray(new, dtype=np.int64)))
+            self._chunks.append(self._encode(np.asarray(new, dtype=np.int64)))
             self._table = None
             rows = [row[i] for i in task_ids.tolist()]
         if self._table is None:
             self._table = torch.cat(self._chunks) if len(self._chunks) > 1 else self._chunks[0]
             self._chunks = [self._table]
         return self._table[torch.as_tensor(rows, device=self._table.device)]
+
+    def _encode(self, ids: np.ndarray) -> torch.Tensor:
+        encoder = self.agent.encoder
+        reusing = getattr(encoder, "reusing", None)
+        if reusing is None:  # a plain nn.Module encoder
+            return self.agent.embed_tasks(ids)
+        if not self._fixed_taken:
+            self._fixed, self._fixed_taken = encoder.fixed_weights(), True
+        with reusing(self._fixed):
+            return self.agent.embed_tasks(ids)
