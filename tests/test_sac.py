@@ -325,6 +325,59 @@ def test_the_critic_loss_trains_the_encoder_and_its_target_follows_by_polyak():
                                        msg=key)
 
 
+def test_an_update_encodes_the_tasks_and_next_tasks_in_one_online_forward():
+    """Three encoder forwards per gradient step, not four: the online encoder runs once over
+    the batch's tasks and next tasks together (with grad), then the target encoder on the next
+    tasks and the online one again after the critic's step (both without)."""
+    env = Bandit()
+    encoder = encoders.make("rgcn", Vocabulary(["a"]))
+    cfg = SACConfig(batch_size=16, learning_starts=32, buffer_size=64, actor_hidden=(16,),
+                    critic_hidden=(16,))
+    sac = make_sac(env, encoder, "mlp", cfg, 0)
+    sac.collect_and_learn(4)
+    forwards = []
+    for module in (encoder, sac.critic_target.encoder):
+        module.register_forward_hook(
+            lambda module, inputs, output: forwards.append((module, output.requires_grad)))
+    sac.update(sac.buffer.sample(cfg.batch_size, sac.np_rng))
+    assert forwards == [(encoder, True), (sac.critic_target.encoder, False), (encoder, False)]
+
+
+def test_one_encoding_of_tasks_and_next_tasks_equals_two_to_float_tolerance():
+    """The merged online encoding (a reorganised batch) gives each half the values and the
+    tasks' half the gradients of encoding each batch alone, on RGTN's lean layers."""
+    from lotus.ltl.samplers import make_sampler
+
+    letters = list(PROPOSITIONS)
+    rng = np.random.default_rng(0)
+    sampler = make_sampler("Until_1_2_1_1", letters)
+    pool = [sampler.sample(rng) for _ in range(12)]
+    tasks = np.array([pool[i].id for i in rng.integers(0, 8, 64)], dtype=np.int64)
+    next_tasks = np.array([pool[i].id for i in rng.integers(4, 12, 64)], dtype=np.int64)
+    torch.manual_seed(0)
+    enc = encoders.make("rgtn", Vocabulary(letters))
+    weights = torch.randn(64, enc.output_dim, generator=torch.Generator().manual_seed(1))
+
+    def grads() -> dict[str, torch.Tensor]:
+        out = {n: p.grad.clone() for n, p in enc.named_parameters() if p.grad is not None}
+        enc.zero_grad(set_to_none=True)
+        return out
+
+    both = enc.encode_ids(np.concatenate([tasks, next_tasks]))
+    (both[:64] * weights).sum().backward()
+    merged = grads()
+    alone = enc.encode_ids(tasks)
+    (alone * weights).sum().backward()
+    reference = grads()
+    torch.testing.assert_close(both[:64].detach(), alone.detach(), atol=1e-6, rtol=1e-5)
+    with torch.no_grad():
+        torch.testing.assert_close(both[64:].detach(), enc.encode_ids(next_tasks),
+                                   atol=1e-6, rtol=1e-5)
+    assert set(merged) == set(reference)
+    for name, grad in reference.items():
+        torch.testing.assert_close(merged[name], grad, atol=1e-6, rtol=1e-4, msg=name)
+
+
 def test_sac_learns_a_one_step_continuous_task():
     env = Bandit()
     cfg = SACConfig(batch_size=64, learning_starts=128, buffer_size=4096, utd_ratio=0.25,
