@@ -5,7 +5,8 @@ Each encoder's SAC is built as `lotus train --algo sac --env zones` builds it, i
 filled by random-action collection first (untimed), then timed in interleaved rounds: one round
 is `--steps` env steps of collection with the policy (no learning) and `--updates` gradient steps
 on replayed batches. Interleaving keeps the ratios honest on a shared machine, where absolute
-numbers drift.
+numbers drift; the gradient-step ratio is also given from the process's CPU time (`cpu
+ratio`), which does not count the time spent waiting for a core.
 
     python benchmarks/bench_sac.py                                   # none, rgtn, lotus
     python benchmarks/bench_sac.py --encoders none,rgtn --rounds 5 sac.batch_size=128
@@ -65,6 +66,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{torch.__version__}", file=sys.stderr)
 
     update_rate = {n: [] for n in names}
+    update_cpu = {n: [] for n in names}
     frame_rate = {n: [] for n in names}
     for round_ in range(args.rounds + 1):  # round 0 warms up, untimed
         for name, (_, sac) in runs.items():
@@ -75,28 +77,34 @@ def main(argv: list[str] | None = None) -> int:
             collect = time.perf_counter() - start
             sac.cfg.utd_ratio = credit
             sac.update_credit = 0.0
-            start = time.perf_counter()
+            start, cpu_start = time.perf_counter(), time.process_time()
             for _ in range(args.updates):
                 sac.update(sac.buffer.sample(sac.cfg.batch_size, sac.np_rng, sac.device))
             if sac.addon is not None:
                 sac.addon.pop_stats()
-            learn = time.perf_counter() - start
+            learn, learn_cpu = time.perf_counter() - start, time.process_time() - cpu_start
             if round_:
                 frame_rate[name].append(args.steps * sac.num_envs / collect)
                 update_rate[name].append(args.updates / learn)
+                update_cpu[name].append(args.updates / learn_cpu)
 
     rows = {}
     base_u, base_f = statistics.fmean(update_rate[names[0]]), statistics.fmean(frame_rate[names[0]])
+    base_c = statistics.fmean(update_cpu[names[0]])
     for name in names:
         u, f = statistics.fmean(update_rate[name]), statistics.fmean(frame_rate[name])
+        c = statistics.fmean(update_cpu[name])
         rows[name] = {"updates_per_s": u, "frames_per_s": f,
                       "updates_ratio_to_first": u / base_u, "frames_ratio_to_first": f / base_f,
+                      "updates_per_cpu_s": c, "updates_cpu_ratio_to_first": c / base_c,
                       "updates_per_s_rounds": update_rate[name],
                       "frames_per_s_rounds": frame_rate[name]}
-    print(f"{'encoder':10s} {'updates/s':>10s} {'ratio':>6s} {'frames/s':>10s} {'ratio':>6s}")
+    print(f"{'encoder':10s} {'updates/s':>10s} {'ratio':>6s} {'cpu ratio':>10s} {'frames/s':>10s} "
+          f"{'ratio':>6s}")
     for name, r in rows.items():
         print(f"{name:10s} {r['updates_per_s']:10.1f} {r['updates_ratio_to_first']:6.2f} "
-              f"{r['frames_per_s']:10.0f} {r['frames_ratio_to_first']:6.2f}")
+              f"{r['updates_cpu_ratio_to_first']:10.2f} {r['frames_per_s']:10.0f} "
+              f"{r['frames_ratio_to_first']:6.2f}")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"args": vars(args), "num_envs": cfg0.env.num_envs,

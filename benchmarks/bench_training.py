@@ -3,7 +3,9 @@
 Published LetterWorld settings (16 envs × 128 steps, 4 epochs of minibatch 256; the default
 config). Encoders are timed in interleaved rounds (one update of each per round) and each one's
 speed is also given as a ratio to `none` in the same round: on a shared machine the ratio is stable
-where the absolute number is not. Also reported: matmul/conv FLOPs per frame (rollout + update,
+where the absolute number is not; the same ratio from the process's CPU time (`x none cpu`) is
+steadier still where other jobs share the cores, as it does not count the time spent waiting
+for one. Also reported: matmul/conv FLOPs per frame (rollout + update,
 counted by torch's FlopCounterMode over one real update) and the fraction of this machine's measured
 matmul rate (a large torch.matmul with the same thread count) that the `none` agent reaches.
 
@@ -86,15 +88,17 @@ def main(argv: list[str] | None = None) -> int:
         flops[name] = counter.get_total_flops() / frames
 
     times = {name: [] for name in names}
+    cpu = {name: [] for name in names}
     split = {name: [0.0, 0.0] for name in names}
     for _ in range(args.rounds):
         for name, ppo in runs.items():
-            start = time.perf_counter()
+            start, cpu_start = time.perf_counter(), time.process_time()
             ppo.collect()
             mid = time.perf_counter()
             ppo.update()
-            end = time.perf_counter()
+            end, cpu_end = time.perf_counter(), time.process_time()
             times[name].append(end - start)
+            cpu[name].append(cpu_end - cpu_start)
             split[name][0] += mid - start
             split[name][1] += end - mid
 
@@ -102,11 +106,14 @@ def main(argv: list[str] | None = None) -> int:
     results = []
     for name in names:
         ratios = [b / a for a, b in zip(times[name], times["none"], strict=True)]
+        cpu_ratios = [b / a for a, b in zip(cpu[name], cpu["none"], strict=True)]
         fps = frames / statistics.median(times[name])
         results.append({
             "encoder": name,
             "fps": round(fps, 1),
             "ratio_to_none": round(statistics.median(ratios), 3),
+            "cpu_ratio_to_none": round(statistics.median(cpu_ratios), 3),
+            "cpu_s": round(statistics.median(cpu[name]), 3),
             "collect_s": round(split[name][0] / args.rounds, 3),
             "update_s": round(split[name][1] / args.rounds, 3),
             "mflops_per_frame": round(flops[name] / 1e6, 2),
@@ -119,11 +126,12 @@ def main(argv: list[str] | None = None) -> int:
         "none_fraction_of_matmul_rate": round(none["fps"] * flops["none"] / rate, 3),
         "results": results,
     }
-    header = f"{'encoder':<12}{'fps':>9}{'x none':>8}{'collect s':>11}{'update s':>10}" \
-             f"{'MFLOP/frame':>13}{'params':>9}"
+    header = f"{'encoder':<12}{'fps':>9}{'x none':>8}{'x none cpu':>12}{'collect s':>11}" \
+             f"{'update s':>10}{'MFLOP/frame':>13}{'params':>9}"
     print(header)
     for r in results:
-        print(f"{r['encoder']:<12}{r['fps']:>9.0f}{r['ratio_to_none']:>8.2f}{r['collect_s']:>11.3f}"
+        print(f"{r['encoder']:<12}{r['fps']:>9.0f}{r['ratio_to_none']:>8.2f}"
+              f"{r['cpu_ratio_to_none']:>12.2f}{r['collect_s']:>11.3f}"
               f"{r['update_s']:>10.3f}{r['mflops_per_frame']:>13.2f}{r['encoder_params']:>9}")
     print(f"matmul {summary['matmul_gflops']} GFLOP/s ({threads} threads); `none` reaches "
           f"{summary['none_fraction_of_matmul_rate']:.1%} of it")
