@@ -204,9 +204,9 @@ class RGTN(TaskEncoder):
         return self.out(graph_readout(self.norm_out(h), inputs, self.readout_kind))
 
     def fixed_weights(self) -> list[rgtn_lean.LeanWeights] | None:
-        """The lean layers' composed weights: ~1 ms of ops per forward, which a rollout's
-        ~80 small encodings (each step's new formulas) would otherwise repeat with the same
-        weights."""
+        """The lean layers' composed weights: ~0.5 ms of ops per forward on one CPU thread,
+        which a rollout's ~90 small encodings (each step's new formulas) would otherwise repeat
+        with the same weights."""
         if not self.lean or not all(rgtn_lean.supports(layer) for layer in self.layers):
             return None
         return rgtn_lean.lean_weights(self.layers)

@@ -510,10 +510,11 @@ class SAC:
         # Critics: regress both Q heads on the soft Bellman target. The next action is the
         # actor's, on the online encoder's embedding (what the actor acts on); the targets'
         # values use the target encoder.
-        # The online encoder has the same weights for the critics' tasks (with grad, below) and
-        # the next tasks' actions (without): one forward over both batches gives each distinct
-        # formula once and saves a forward's fixed cost. The next rows are detached, as the
-        # separate no-grad encoding was; the tasks' rows get the same gradient.
+        # The online encoder has the same weights for the critics' tasks (``mean``, with grad:
+        # the critic loss trains the encoder) and the next tasks' actions (without): one forward
+        # over both batches encodes each distinct formula once and saves a forward's fixed cost.
+        # The next rows are detached, as their separate no-grad encoding was; the tasks' rows
+        # get the same gradient.
         both = agent.embed_tasks(np.concatenate([batch.tasks, batch.next_tasks]))
         mean, next_mean = both[:len(batch.tasks)], both[len(batch.tasks):].detach()
         with torch.no_grad():
@@ -525,7 +526,6 @@ class SAC:
             q_target = soft_q_target(batch.rewards, batch.terminated, next_q1, next_q2,
                                      next_log_prob, alpha if cfg.entropy_backup else 0.0,
                                      cfg.gamma)
-        # With grad (``mean``, above): the critic loss is what trains the task encoder.
         samples = self._addon_samples(batch, mean)
         # What the critics see: the stored sample when replayed, else the task's ψ̂ itself.
         critic_view = samples if self.replays_addon else {}
