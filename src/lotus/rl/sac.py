@@ -626,11 +626,15 @@ class SAC:
         # Critics: regress both Q heads on the soft Bellman target. The next action is the
         # actor's, on the online encoder's embedding (what the actor acts on); the targets'
         # values use the target encoder.
+        # The online encoder has the same weights for the critics' tasks (``mean``, with grad:
+        # the critic loss trains the encoder) and the next tasks' actions (without): one forward
+        # over both batches encodes each distinct formula once and saves a forward's fixed cost.
+        # The next rows are detached, as their separate no-grad encoding was; the tasks' rows
+        # get the same gradient.
+        both = agent.embed_tasks(np.concatenate([batch.tasks, batch.next_tasks]))
+        mean, next_mean = both[:len(batch.tasks)], both[len(batch.tasks):].detach()
         with torch.no_grad():
-            next_mean = agent.embed_tasks(batch.next_tasks)
             q_target = self._soft_target(batch, next_mean)
-        # With grad: the critic loss is what trains the task encoder.
-        mean = agent.embed_tasks(batch.tasks)
         samples = self._addon_samples(batch, mean)
         # What the critics see: the stored sample when replayed, else the task's ψ̂ itself.
         critic_view = samples if self.replays_addon else {}
