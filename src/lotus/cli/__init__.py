@@ -4,8 +4,10 @@ Every command's parser lives in this package (one module per command: ``tasks``,
 for train / eval / sweep, ``report``, ``cost``, ``plot``, ``play``); what they run lives below it
 (``lotus.experiments``, ``lotus.api``).
 
-User mistakes (a bad formula, an unknown sampler, a bad config key) print one clear line on stderr
-and exit with status 2; no traceback (set ``LOTUS_DEBUG=1`` to see one).
+User mistakes (a bad formula, an unknown sampler, a bad config key, a missing optional extra) print
+one clear line on stderr and exit with status 2; no traceback (set ``LOTUS_DEBUG=1`` to see one).
+Ctrl-C prints one line and exits 130 (``lotus train`` first finishes its update and writes a
+checkpoint; see ``lotus.cli.commands.train_main``).
 """
 
 from __future__ import annotations
@@ -69,9 +71,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     else:
         args = parser.parse_args(argv)
         runner, rest = args.handler, args
+    from lotus.extras import MissingExtra  # torch-free
+
     try:
         code = runner(rest)
-    except (ValueError, KeyError, FileNotFoundError, UserError) as error:
+    except KeyboardInterrupt:
+        if os.environ.get("LOTUS_DEBUG"):
+            raise
+        # `lotus train` checkpoints on the first Ctrl-C itself; this is a second one, or one
+        # outside training: what was written before stays.
+        print("lotus: interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, KeyError, FileNotFoundError, UserError, MissingExtra) as error:
         if os.environ.get("LOTUS_DEBUG"):  # developers want the traceback
             raise
         message = str(error).strip() or type(error).__name__

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 TRAIN_EPILOG = """\
 extra arguments are config overrides, key=value with dotted keys, e.g.
@@ -43,8 +45,11 @@ def _train_parser() -> argparse.ArgumentParser:
 
 
 def train_main(argv: Sequence[str]) -> int:
-    from lotus.experiments.config import resolve
-    from lotus.experiments.train import train
+    # Torch-free: the config, the env name, the task's form and the extra the env needs are
+    # checked before torch, MuJoCo or robosuite load, so a mistake is one line in well under a
+    # second (docs/benchmarks.md).
+    from lotus.experiments.config import frame_budget, resolve
+    from lotus.experiments.preflight import preflight
 
     # Intermixed: overrides may come before, between or after the flags.
     args = _train_parser().parse_intermixed_args(list(argv))
@@ -53,13 +58,49 @@ def train_main(argv: Sequence[str]) -> int:
              "device": args.device, "threads": args.threads}
     if args.no_progress:
         flags["log.progress"] = False
-    cfg = resolve(args.config, args.overrides, **flags)
-    run = train(cfg, resume=args.resume)
+    cfg = preflight(resolve(args.config, args.overrides, **flags))
+    run_dir = cfg.run_dir()
+
+    from lotus.experiments.train import TrainingInterrupted, train
+
+    def note(line: str) -> None:  # the rounded budget, a --resume that finds no checkpoint
+        print(f"lotus: {line}", file=sys.stderr, flush=True)
+
+    try:
+        run = train(cfg, resume=args.resume, announce=note)
+    except TrainingInterrupted as stop:
+        resume = ["lotus", "train", *argv] + ([] if args.resume else ["--resume"])
+        if args.out is None:  # name the folder, which the same flags would derive anyway
+            resume += ["--out", str(run_dir)]
+        write_run_record(run_dir, {"status": "interrupted", "requested_frames": cfg.frames,
+                                   "frame_budget": frame_budget(cfg), "frames": stop.frames,
+                                   "updates": stop.updates})
+        print(f"lotus: interrupted at {stop.frames} frames; resume with: {shlex.join(resume)}",
+              file=sys.stderr)
+        return stop.exit_code
     last = run.history[-1] if run.history else {}
     summary = {"run_dir": str(run.run_dir), "frames": run.frames, "updates": run.updates,
                **{k: last[k] for k in ("return", "success_rate", "fps") if k in last}}
+    # The budget asked for and the one trained (whole iterations), beside the config.
+    write_run_record(run.run_dir, {"status": "done", "requested_frames": run.requested_frames,
+                                   "frame_budget": frame_budget(run.config), "frames": run.frames,
+                                   "updates": run.updates})
     print(json.dumps(summary))
     return 0
+
+
+def write_run_record(run_dir: Path, fields: dict[str, Any]) -> None:
+    """Merge ``fields`` into ``<run_dir>/run.json`` (written atomically; the keys another writer
+    put there stay)."""
+    from lotus.experiments.checkpoint import atomic_write_bytes
+
+    path = run_dir / "run.json"
+    try:
+        record = json.loads(path.read_text()) if path.exists() else {}
+    except json.JSONDecodeError:
+        record = {}
+    record = {**(record if isinstance(record, dict) else {}), **fields}
+    atomic_write_bytes(path, (json.dumps(record, indent=2) + "\n").encode())
 
 
 def _eval_parser() -> argparse.ArgumentParser:

@@ -17,8 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from lotus.representation import RepresentationConfig, variant
-from lotus.rl.ppo import PPOConfig
-from lotus.rl.sac import SACConfig
+from lotus.rl.ppo_config import PPOConfig
+from lotus.rl.sac_config import SACConfig
 
 ALGORITHMS = ("ppo", "sac")
 
@@ -528,6 +528,20 @@ def resolve_data(data: dict[str, Any], overrides: list[str] | None = None,
             _set(cfg, key.split("."), value, key)
     apply_overrides(cfg, list(overrides or []))
     return validate(cfg)
+
+
+def iteration_frames(cfg: Config) -> int:
+    """Frames one training iteration takes: a PPO rollout (``env.num_envs × ppo.num_steps``) or
+    SAC's ``env.num_envs × sac.steps_per_iteration``."""
+    steps = cfg.sac.steps_per_iteration if cfg.algo.name == "sac" else cfg.ppo.num_steps
+    return cfg.env.num_envs * steps
+
+
+def frame_budget(cfg: Config) -> int:
+    """The frames a run of ``cfg`` trains for: ``cfg.frames`` rounded up to whole iterations
+    (training stops after the first iteration that reaches ``cfg.frames``)."""
+    per = iteration_frames(cfg)
+    return -(-cfg.frames // per) * per
 
 
 def save(cfg: Config, path: str | Path) -> None:

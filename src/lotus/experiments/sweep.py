@@ -84,6 +84,7 @@ def run_one(run: RunSpec, episodes: int, eval_seed: int, eval_num_envs: int | No
 
     import torch
 
+    from lotus.experiments.config import frame_budget
     from lotus.experiments.evaluate import evaluate
     from lotus.experiments.factories import configure_torch
     from lotus.experiments.train import train
@@ -96,7 +97,9 @@ def run_one(run: RunSpec, episodes: int, eval_seed: int, eval_num_envs: int | No
     run_dir.mkdir(parents=True, exist_ok=True)
     base = {"run_id": run.run_id, "encoder": run.encoder, "task_type": run.task_type,
             "seed": run.seed, "variant": run.variant, "env": cfg.env.name,
-            "tasks": cfg.env.tasks, "target_frames": cfg.frames, "pid": os.getpid(),
+            "tasks": cfg.env.tasks, "target_frames": cfg.frames,
+            # What training runs: target_frames rounded up to whole iterations.
+            "frame_budget": frame_budget(cfg), "pid": os.getpid(),
             "host": socket.gethostname(),
             # Which code ran it, when the sweep is run from a frozen copy (docs/results.md).
             "code": os.environ.get("LOTUS_CODE_VERSION")}

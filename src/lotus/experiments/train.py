@@ -16,7 +16,11 @@ first-occurrence order, never formula ids (which differ per process).
 
 from __future__ import annotations
 
+import signal
+import threading
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,7 +28,15 @@ from typing import Any
 from torch import nn
 
 from lotus.experiments import checkpoint as ckpt
-from lotus.experiments.config import Config, ConfigError, resolve_variant, save, validate
+from lotus.experiments.config import (
+    Config,
+    ConfigError,
+    frame_budget,
+    iteration_frames,
+    resolve_variant,
+    save,
+    validate,
+)
 from lotus.experiments.evaluate import evaluate
 from lotus.experiments.factories import (
     agent_spec,
@@ -34,6 +46,7 @@ from lotus.experiments.factories import (
     seed_everything,
 )
 from lotus.experiments.logger import Logger, read_csv
+from lotus.experiments.preflight import preflight
 from lotus.rl.algorithm import Algorithm
 
 # Keys that may change when a run is resumed (they do not change what is learned).
@@ -50,6 +63,7 @@ class Run:
     frames: int = 0
     updates: int = 0
     history: list[dict[str, float]] = field(default_factory=list, repr=False)  # progress.csv
+    requested_frames: int = 0  # ``cfg.frames``; ``frames`` is whole iterations, at least this
 
     def evaluate(self, tasks: str | None = None, episodes: int = 100, **kwargs: Any) -> dict:
         """Evaluate the trained agent (see ``lotus.experiments.evaluate.evaluate``)."""
@@ -131,16 +145,76 @@ def _observe_curriculum(env: Any, episodes: list) -> dict[str, float]:
     return {"curriculum_stage": float(sampler.stage)}
 
 
+# --------------------------------------------------------------------------- interruption
+
+
+class TrainingInterrupted(BaseException):
+    """SIGINT or SIGTERM stopped a run between two iterations, after a checkpoint of that point
+    was written. A ``BaseException``, as the ``KeyboardInterrupt`` it replaces, so that code
+    catching ``Exception`` (a sweep recording a failed run) lets it through."""
+
+    def __init__(self, signum: int, run_dir: Path, frames: int, updates: int) -> None:
+        self.signum, self.run_dir, self.frames, self.updates = signum, run_dir, frames, updates
+        name = signal.Signals(signum).name
+        super().__init__(f"{name}: stopped at {frames} frames ({updates} updates), checkpoint "
+                         f"written to {run_dir}")
+
+    @property
+    def exit_code(self) -> int:
+        """The shell's code for death by this signal (130 for SIGINT, 143 for SIGTERM)."""
+        return 128 + self.signum
+
+
+@contextmanager
+def _deferred_signals() -> Iterator[list[int]]:
+    """SIGINT and SIGTERM noted, not acted on, while the block runs; yields the list the signals
+    received are appended to. The loop reads it between iterations (where a checkpoint is exact:
+    PPO's buffers are empty there). A second signal while one is pending raises
+    ``KeyboardInterrupt`` at once, for a user who will not wait for the update to finish. Off
+    the main thread (where Python cannot install handlers) nothing is deferred."""
+    received: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield received
+        return
+
+    def note(signum: int, frame: Any) -> None:
+        if received:
+            raise KeyboardInterrupt
+        received.append(signum)
+
+    previous = {sig: signal.signal(sig, note) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield received
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
 # --------------------------------------------------------------------------- the loop
 
 
-def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> Run:
+def train(cfg: Config, resume: bool = False, stop_after: int | None = None,
+          announce: Callable[[str], None] | None = None) -> Run:
     """Train per ``cfg``; with ``resume``, continue from the run folder's checkpoint if any.
+
+    Training runs whole iterations (a PPO rollout of ``env.num_envs × ppo.num_steps`` frames,
+    or SAC's ``env.num_envs × sac.steps_per_iteration``), so it stops at ``cfg.frames`` rounded
+    up to a whole number of them (``frame_budget``; ``Run.frames``, beside
+    ``Run.requested_frames``).
+
+    Nothing is written until the config, the env and the agent have been built: a run that
+    fails on its input leaves no folder behind. SIGINT or SIGTERM stops the run after the
+    current iteration, with a checkpoint, and raises :class:`TrainingInterrupted`.
+
+    ``announce`` hears, once the run is built and before it starts, what the caller should tell
+    the user: the rounded budget when it differs from ``cfg.frames``, and a ``resume`` that
+    found no checkpoint (the run starts from frame 0).
 
     ``stop_after``: stop after this many updates in total (tests use it to simulate a killed run;
     a checkpoint is written at the stop).
     """
     validate(cfg)
+    preflight(cfg)
     run_dir = cfg.run_dir()
     checkpoint_path = run_dir / ckpt.CHECKPOINT
     state = None
@@ -154,8 +228,7 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> R
                           "another --out")
     else:
         cfg = record_representation(cfg)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    save(cfg, run_dir / "config.yaml")
+    budget = frame_budget(cfg)
 
     device = configure_torch(cfg)
     seed_everything(cfg.seed)
@@ -169,7 +242,19 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> R
     else:
         algo.reset(seed=cfg.seed)
 
-    logger = Logger(run_dir, cfg.frames, tensorboard=cfg.log.tensorboard,
+    if announce is not None:
+        if resume and state is None:
+            announce(f"--resume: no checkpoint in {run_dir}; starting from frame 0")
+        if budget != cfg.frames:
+            steps = "ppo.num_steps" if cfg.algo.name == "ppo" else "sac.steps_per_iteration"
+            per = iteration_frames(cfg)
+            announce(f"--frames {cfg.frames:,} rounded up to {budget:,}: training runs whole "
+                     f"iterations of {per:,} frames (env.num_envs {cfg.env.num_envs} x "
+                     f"{steps} {per // cfg.env.num_envs})")
+    # Everything is built: only now does the run get a folder.
+    run_dir.mkdir(parents=True, exist_ok=True)
+    save(cfg, run_dir / "config.yaml")
+    logger = Logger(run_dir, budget, tensorboard=cfg.log.tensorboard,
                     progress=cfg.log.progress,
                     resume_update=algo.iterations if state is not None else None,
                     start_frames=algo.global_step, algorithm=cfg.algo.name)
@@ -180,27 +265,35 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None) -> R
         ckpt.save(checkpoint_path, checkpoint_state(cfg, algo, spec, logger, elapsed))
 
     try:
-        while algo.global_step < cfg.frames:
-            if stop_after is not None and algo.iterations >= stop_after:
-                break
-            start = time.perf_counter()
-            frames_before = algo.global_step
-            episodes, stats = algo.iterate()
-            stats.update(_observe_curriculum(algo.env, episodes))
-            took = time.perf_counter() - start
-            elapsed += took
-            logger.add_episodes(episodes)
-            fps = (algo.global_step - frames_before) / took
-            if algo.iterations % cfg.log.interval == 0:
-                row = {"update": algo.iterations, "frames": algo.global_step, "time": elapsed,
-                       "fps": fps, "episodes": len(episodes), **logger.episode_means(), **stats}
-                logger.log(row)
-            logger.progress(algo.global_step, fps)
-            if algo.iterations % cfg.checkpoint_every == 0:
-                write_checkpoint()
-        write_checkpoint()
+        with _deferred_signals() as signals:
+            interrupted = False
+            while algo.global_step < cfg.frames:
+                if stop_after is not None and algo.iterations >= stop_after:
+                    break
+                if signals:  # checked here, so one arriving during a checkpoint counts too
+                    interrupted = True
+                    break
+                start = time.perf_counter()
+                frames_before = algo.global_step
+                episodes, stats = algo.iterate()
+                stats.update(_observe_curriculum(algo.env, episodes))
+                took = time.perf_counter() - start
+                elapsed += took
+                logger.add_episodes(episodes)
+                fps = (algo.global_step - frames_before) / took
+                if algo.iterations % cfg.log.interval == 0:
+                    row = {"update": algo.iterations, "frames": algo.global_step,
+                           "time": elapsed, "fps": fps, "episodes": len(episodes),
+                           **logger.episode_means(), **stats}
+                    logger.log(row)
+                logger.progress(algo.global_step, fps)
+                if algo.iterations % cfg.checkpoint_every == 0 and not signals:
+                    write_checkpoint()
+            write_checkpoint()
+            if interrupted or (signals and algo.global_step < cfg.frames):
+                raise TrainingInterrupted(signals[0], run_dir, algo.global_step, algo.iterations)
     finally:
         logger.close()
     # The CSV covers the whole run, also the part before a resume.
     return Run(run_dir, cfg, algo.policy, algo.global_step, algo.iterations,
-               read_csv(logger.path))
+               read_csv(logger.path), requested_frames=cfg.frames)

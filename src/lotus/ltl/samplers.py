@@ -355,7 +355,24 @@ def make_sampler(name: str, propositions: Sequence[str]) -> TaskSampler:
     return mixed[0] if len(mixed) == 1 else MixtureSampler(mixed)
 
 
+def check_sampler_name(name: str) -> None:
+    """Raise the ``ValueError`` that :func:`make_sampler` would for a malformed ``name`` (unknown
+    family, a bad number, the wrong count), without building it: needs no propositions, so a
+    command can check its task before it builds (and imports) the environment."""
+    if not isinstance(name, str) or not name.strip():
+        raise ValueError(f"empty task sampler name {name!r}; known families:\n{known_families()}")
+    for mix_part in re.split(r"_MIX_", name.strip(), flags=re.IGNORECASE):
+        for part in re.split(r"_OR_", mix_part.strip(), flags=re.IGNORECASE):
+            _parse_part(part.strip(), name)
+
+
 def _make_part(part: str, whole: str, propositions: Sequence[str]) -> TaskSampler:
+    family, numbers = _parse_part(part, whole)
+    return family.build(propositions, *numbers)
+
+
+def _parse_part(part: str, whole: str) -> tuple[Family, list[int]]:
+    """The family of one ``_OR_`` part of a sampler name, and its numbers."""
     where = "" if part == whole else f" in {whole!r}"
     if not part:
         raise ValueError(f"empty part around '_OR_' or '_MIX_'{where}; known families:\n"
@@ -372,4 +389,4 @@ def _make_part(part: str, whole: str, propositions: Sequence[str]) -> TaskSample
         expected = "; or ".join(f"{family.name}_{form} ({meaning})"
                                 for form, meaning in family.forms)
         raise ValueError(f"{part!r}{where}: expected {expected}; got {len(tokens)} numbers")
-    return family.build(propositions, *(int(t) for t in tokens))
+    return family, [int(t) for t in tokens]

@@ -17,9 +17,8 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-PAIRS = ("permutation", "all")
-SCALES = ("absolute", "batch")
-TRANSITIONS = ("w2", "w2_l1")
+from lotus.representation.config import PAIRS, SCALES, TRANSITIONS
+
 # Floor of a batch mean distance in ``scale="batch"`` (a batch of identical latents, or of targets
 # that are all 0, would otherwise divide by 0).
 _SCALE_EPS = 1e-8

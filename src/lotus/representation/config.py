@@ -59,8 +59,13 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from lotus.representation.bisimulation import PAIRS, SCALES, TRANSITIONS
-from lotus.representation.losses import TLPG_SIGNALS
+# The choices of the string settings. Here, not beside the losses that use them
+# (``bisimulation``, ``losses`` import them from here), so this module imports no torch and the run
+# config can be checked before torch is loaded.
+PAIRS = ("permutation", "all")
+SCALES = ("absolute", "batch")
+TRANSITIONS = ("w2", "w2_l1")
+TLPG_SIGNALS = ("reward", "return", "advantage")
 
 # Which loss terms may change the encoder, per routing choice.
 ROUTES: dict[str, frozenset[str]] = {

@@ -21,7 +21,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-TLPG_SIGNALS = ("reward", "return", "advantage")
+from lotus.representation.config import TLPG_SIGNALS
 
 
 def tlpg_signal(

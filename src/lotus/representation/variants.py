@@ -21,6 +21,7 @@ agent on avoidance tasks in the screen.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Collection
 
 from lotus.representation.config import RepresentationConfig
@@ -73,9 +74,18 @@ def variant(name: str, encoders: Collection[str] | None = None
     return encoder, ADDONS[addon]()
 
 
+# The encoders ``lotus.encoders`` registers itself (a test checks that they agree). Checking a name
+# against this list needs no torch, so a misspelt ``--encoder`` is refused before torch loads.
+BUILTIN_ENCODERS = ("none", "lstm", "gru", "transformer", "rgcn", "hgt", "gat", "rgtn", "dfa",
+                    "cdfa", "deepltl")
+
+
 def _encoders(encoders: Collection[str] | None) -> Collection[str]:
     if encoders is not None:
         return {e.lower() for e in encoders}
+    if "lotus.encoders" not in sys.modules:
+        # Not imported yet, so nothing can have been registered beyond the built-in ones.
+        return set(BUILTIN_ENCODERS)
     from lotus.encoders import available
 
     return set(available())

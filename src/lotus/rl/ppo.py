@@ -33,27 +33,10 @@ from torch import nn
 from lotus.representation.addon import AddonBatch
 from lotus.rl.agent import Agent, AgentOutput, TaskEmbeddingCache
 from lotus.rl.algorithm import Episode, EpisodeTracker, obs_from_portable, obs_to_portable
+from lotus.rl.ppo_config import PPOConfig
 from lotus.rl.storage import RolloutBuffer
 
 # --------------------------------------------------------------------------- settings
-
-
-@dataclass
-class PPOConfig:
-    num_steps: int = 128  # steps per env per rollout
-    gamma: float = 0.94
-    gae_lambda: float = 0.95
-    lr: float = 3e-4
-    adam_eps: float = 1e-8
-    epochs: int = 4
-    batch_size: int = 256  # minibatch size (samples, not envs)
-    clip: float = 0.2
-    clip_vloss: bool = True
-    ent_coef: float = 0.01
-    vf_coef: float = 0.5
-    max_grad_norm: float = 0.5
-    norm_adv: bool = False  # torch-ac (LTL2Action) does not normalise advantages
-    timeout_as_terminal: bool = True  # LTL2Action: no bootstrapping through the 75-step timeout
 
 
 # --------------------------------------------------------------------------- advantages

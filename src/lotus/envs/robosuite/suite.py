@@ -22,15 +22,15 @@ import logging
 from importlib import metadata
 from types import ModuleType
 
-ROBOSUITE_VERSION = "1.5.2"  # tested; scripts/install.sh installs exactly this one
-INSTALL_HINT = ("pip install 'lotus-rl[robosuite]' && "
-                f"pip install --no-deps robosuite=={ROBOSUITE_VERSION} "
-                "(scripts/install.sh does both)")
+from lotus.extras import (
+    ROBOSUITE_INSTALL,
+    ROBOSUITE_VERSION,
+    RobosuiteMissing,
+    module_available,
+    robosuite_missing,
+)
+
 _LOGGER = "robosuite_logs"  # robosuite's DefaultLogger name
-
-
-class RobosuiteMissing(ImportError):
-    """robosuite (the extra ``lotus-rl[robosuite]``) or one of its requirements is missing."""
 
 
 class _Quiet(logging.Filter):
@@ -55,11 +55,9 @@ def import_robosuite() -> ModuleType:
     mink) and an INFO line per controller config loaded; none concerns these envs, so its
     logger drops records below ERROR. The import costs ~1-2 s (numba, MuJoCo).
     """
-    existing = importlib.util.find_spec("robosuite")
-    if existing is None:
-        raise RobosuiteMissing("the robosuite manipulation envs (lotus/Stack-v0, "
-                               "lotus/Cleanup-v0, ...) need the optional extra "
-                               f"lotus-rl[robosuite]: {INSTALL_HINT}")
+    # A finder may refuse robosuite outright (find_spec raises ImportError): absent too.
+    if not module_available("robosuite"):
+        raise robosuite_missing()
     logger = logging.getLogger(_LOGGER)
     if not any(isinstance(f, _Quiet) for f in logger.filters):
         # A filter, not a level: robosuite's logger sets its own level when it is created.
@@ -67,7 +65,9 @@ def import_robosuite() -> ModuleType:
     try:
         robosuite = importlib.import_module("robosuite")
     except ImportError as error:  # a requirement of robosuite (numba, cv2, termcolor ...)
-        raise RobosuiteMissing(f"robosuite is installed but cannot be imported ({error}); "
-                               f"install the extra lotus-rl[robosuite]: {INSTALL_HINT}"
-                               ) from error
+        raise robosuite_missing(reason=f"it is there but cannot be imported: {error}") from error
     return robosuite
+
+
+__all__ = ["ROBOSUITE_INSTALL", "ROBOSUITE_VERSION", "RobosuiteMissing", "import_robosuite",
+           "robosuite_version"]
