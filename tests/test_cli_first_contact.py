@@ -244,3 +244,21 @@ def test_a_signal_checkpoints_and_the_run_resumes_from_there(case: str, tmp_path
     assert after[: len(rows)] == rows  # the rows up to the interruption are kept as they were
     assert [int(r["frames"]) for r in after[len(rows):]] == [frames + per, frames + 2 * per]
     assert [int(r["update"]) for r in after] == list(range(1, len(rows) + 3))
+
+
+# --------------------------------------------------------------------------- the static lists
+
+
+def test_the_torch_free_name_lists_agree_with_the_registries() -> None:
+    """preflight checks names against lists written out (so that it imports nothing heavy):
+    they must be the registries' names."""
+    from lotus.encoders import available
+    from lotus.envs.robosuite.registration import FACTORIES
+    from lotus.experiments.factories import _env_factories
+    from lotus.experiments.preflight import ENV_NAMES
+    from lotus.extras import ROBOSUITE_ENVS
+    from lotus.representation.variants import BUILTIN_ENCODERS
+
+    assert set(ENV_NAMES) == set(_env_factories())
+    assert set(BUILTIN_ENCODERS) == set(available())
+    assert set(ROBOSUITE_ENVS) == set(FACTORIES)

@@ -115,7 +115,8 @@ def _eval_parser() -> argparse.ArgumentParser:
     p.add_argument("--sample-at-eval", action="store_true",
                    help="LOTUS variants: sample the task representation (default: its mean)")
     p.add_argument("--json", dest="json_path", default=None,
-                   help="where to write the result (default <run_dir>/eval-<tasks>-s<seed>.json)")
+                   help="where to write the result (default <run_dir>/eval-<tasks' start>-<hash>-"
+                   "s<seed>.json; the tasks are inside)")
     p.add_argument("--keep-episodes", action="store_true",
                    help="also write every episode (env, episode, task, return ...): what "
                    "`lotus report` pairs for significance tests")
@@ -123,14 +124,15 @@ def _eval_parser() -> argparse.ArgumentParser:
                    help="environment option over the training ones, e.g. timeout=500 for the "
                    "long tasks (Long_25_35); repeatable")
     p.add_argument("--record", default=None, metavar="OUT.gif",
-                   help="also write a few rendered episodes with the task as it progresses "
+                   help="also write the first scored episodes (env 0, 1 ... of the evaluation), "
+                   "the task as it progresses in each frame, subsampled to <= 2 MB "
                    "(MuJoCo envs without offscreen GL: a plot of joint angles and positions)")
-    p.add_argument("--record-episodes", type=int, default=3)
+    p.add_argument("--record-episodes", type=int, default=3,
+                   help="episodes to record (default 3; at most one per env)")
     return p
 
 
 def eval_main(argv: Sequence[str]) -> int:
-    import torch
 
     from lotus.api import load
     from lotus.experiments.config import _parse_scalar
@@ -152,27 +154,42 @@ def eval_main(argv: Sequence[str]) -> int:
         if not sep or not key.strip():
             raise ValueError(f"--env-option {item!r}: expected KEY=VALUE")
         env_options[key.strip()] = _parse_scalar(value.strip())
+    recorder = None
+    if args.record:
+        from lotus.experiments.record import EpisodeRecorder, write_episodes
+
+        # The GIF's episodes are the evaluation's own (the first episode of envs 0..k-1).
+        recorder = EpisodeRecorder(args.record_episodes)
     result = trained.evaluate(tasks=args.tasks, episodes=args.episodes, seed=args.seed,
                               num_envs=args.num_envs, deterministic=args.deterministic,
-                              keep_episodes=args.keep_episodes, env_options=env_options)
+                              keep_episodes=args.keep_episodes, env_options=env_options,
+                              recorder=recorder)
     result["run_dir"] = str(args.run_dir)
     result["encoder"] = trained.config.encoder.name
-    tasks = "".join(c if c.isalnum() or c in "_-" else "_" for c in result["tasks"])[:40]
-    path = Path(args.json_path or Path(args.run_dir) / f"eval-{tasks}-s{args.seed}.json")
+    path = Path(args.json_path or Path(args.run_dir) / default_eval_name(result["tasks"],
+                                                                        args.seed))
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=2) + "\n")
-    if args.record:
-        from lotus.experiments.record import record
-
-        with torch.inference_mode():
-            record(trained.agent, trained.config, args.record, tasks=args.tasks,
-                   episodes=args.record_episodes, seed=args.seed,
-                   deterministic=args.deterministic)
-        result["record"] = args.record
+    if recorder is not None:
+        recording = write_episodes(recorder, trained.config, args.record)
+        result["record"] = recording.summary()
+        print(f"lotus: {recording.line()}", file=sys.stderr)
     result["json"] = str(path)
     json.dump({k: v for k, v in result.items() if k != "records"}, sys.stdout, indent=2)
     print()
     return 0
+
+
+def default_eval_name(tasks: str, seed: int) -> str:
+    """``eval-<prefix>-<hash>-s<seed>.json``: a readable start of the tasks (a sampler name whole,
+    up to 24 characters) and 8 hex digits of their hash, so two long formulas that start alike
+    get two files; the tasks themselves are in the file (``"tasks"``)."""
+    import hashlib
+
+    prefix = "".join(c if c.isalnum() or c in "_-" else "_" for c in tasks)
+    prefix = "_".join(part for part in prefix.split("_") if part)[:24].strip("_-") or "task"
+    digest = hashlib.sha1(tasks.encode()).hexdigest()[:8]
+    return f"eval-{prefix}-{digest}-s{seed}.json"
 
 
 def _sweep_parser() -> argparse.ArgumentParser:

@@ -27,7 +27,7 @@ Reward and termination follow eq. 1 as in the single wrapper (see :mod:`lotus.en
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import gymnasium as gym
@@ -107,6 +107,9 @@ class VecTaskEnv(VectorEnv):
         self._episode_formulas: list[Formula | None] = [None] * n
         self._ended: list[Formula | None] = []  # start tasks of the episodes the last step ended
         self._all = np.arange(n, dtype=np.int64)
+        # Called with the envs whose episodes a step ended and their labels (label ids), before
+        # they are reset (or None).
+        self.before_reset: Callable[[np.ndarray, np.ndarray], None] | None = None
 
     def reset(self, *, seed: int | Sequence[int] | None = None,
               options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], dict]:
@@ -173,6 +176,11 @@ class VecTaskEnv(VectorEnv):
             index = np.flatnonzero(done)
             self._ended = [self._episode_formulas[i] for i in index.tolist()]
             final_obs[index] = self.world.observe(index)
+            # A recorder (lotus.experiments.record) draws the ended episodes' last state here,
+            # before the reset replaces it; getattr: envs unpickled from older checkpoints.
+            before_reset = getattr(self, "before_reset", None)
+            if before_reset is not None:
+                before_reset(index, labels[index])
             self.world.reset_envs(index)
             self._start_episodes(index)
         return self._observation(), reward, terminated, truncated, info

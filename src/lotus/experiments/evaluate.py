@@ -26,13 +26,17 @@ def _mean_std(values: list[float]) -> dict[str, float | None]:
 
 
 def run_episodes(agent: Agent, env, episodes: int, gamma: float, deterministic: bool = False,
-                 seed: int | None = None) -> list[dict[str, Any]]:
+                 seed: int | None = None, recorder: Any = None,
+                 env_name: str = "") -> list[dict[str, Any]]:
     """Per-episode ``return``, ``discounted_return``, ``length``, ``success``, and where it ran:
     ``env`` (index), ``episode`` (its number in that env) and ``task`` (the formula at its start).
 
     Each env draws its maps and tasks from its own generator, so for a given ``seed`` episode
     ``(env, episode)`` is the same task in the same world for every agent: results of different
-    methods pair on that key (significance tests do)."""
+    methods pair on that key (significance tests do).
+
+    ``recorder`` (a ``lotus.experiments.record.EpisodeRecorder``) draws the first episode of the
+    first envs as they run: scored episodes, not separate rollouts."""
     n = int(env.num_envs)
     quota = np.full(n, episodes // n)
     quota[: episodes % n] += 1
@@ -42,6 +46,8 @@ def run_episodes(agent: Agent, env, episodes: int, gamma: float, deterministic: 
     out: list[dict[str, float]] = []
     cache = TaskEmbeddingCache(agent)  # weights never change here: one cache for the whole run
     obs, _ = env.reset(seed=seed)
+    if recorder is not None:
+        recorder.begin(env, env_name)
     start_task = [formula_by_id(int(i)).text for i in obs["task"]]
     while (done_count < quota).any():
         cache.hold(obs["task"])
@@ -52,6 +58,8 @@ def run_episodes(agent: Agent, env, episodes: int, gamma: float, deterministic: 
         discounted += gamma ** t * reward
         t += 1
         done = terminated | truncated
+        if recorder is not None and recorder.recording:
+            recorder.step(info["label"], done, info)
         for i in np.flatnonzero(done):
             if done_count[i] < quota[i]:
                 out.append({
@@ -94,22 +102,27 @@ def evaluate(
     gamma: float | None = None,
     keep_episodes: bool = False,
     env_options: dict[str, Any] | None = None,
+    recorder: Any = None,
 ) -> dict[str, Any]:
     """Success rate, (discounted) return and steps to success of ``agent`` on ``tasks``
     (default: the training tasks). ``gamma`` defaults to the training discount.
     ``keep_episodes``: also return the per-episode records (``run_episodes``) under ``records``.
     ``env_options``: environment options over the training ones (a longer ``timeout`` for the
-    25..35 sub-goal tasks of the paper's Table XIII)."""
+    25..35 sub-goal tasks of the paper's Table XIII). ``recorder``: an
+    ``lotus.experiments.record.EpisodeRecorder`` that draws the first scored episodes (the env is
+    then made with ``render_mode="rgb_array"``; the scores do not change)."""
     tasks = tasks or cfg.env.tasks
     gamma = cfg.gamma if gamma is None else gamma
+    render = {"render_mode": "rgb_array"} if recorder is not None else {}
     env = make_env(cfg, tasks=tasks, num_envs=min(num_envs or cfg.env.num_envs, episodes),
-                   **(env_options or {}))
+                   **(env_options or {}), **render)
     was_training = agent.training
     agent.eval()
     try:
         state = torch.get_rng_state()
         torch.manual_seed(seed)  # action sampling: the same numbers for the same seed
-        records = run_episodes(agent, env, episodes, gamma, deterministic, seed=seed)
+        records = run_episodes(agent, env, episodes, gamma, deterministic, seed=seed,
+                               recorder=recorder, env_name=cfg.env.name)
         torch.set_rng_state(state)
     finally:
         agent.train(was_training)

@@ -29,6 +29,7 @@ from gymnasium import spaces
 
 from lotus.envs.adroit import labels as lab
 from lotus.envs.adroit.package import door_env_class
+from lotus.envs.caption import captioned
 from lotus.envs.dexart.scene import HAND_PARTS
 from lotus.envs.offscreen import unavailable
 from lotus.envs.worlds import (
@@ -157,14 +158,15 @@ class AdroitDoorVec:
 
     def render(self, index: int = 0, caption: str = "") -> np.ndarray | None:
         """An RGB frame of env ``index`` from the wrapped env's renderer (needs offscreen GL;
-        raises :class:`~lotus.envs.offscreen.RenderUnavailable` without). The caption is not
-        drawn."""
+        raises :class:`~lotus.envs.offscreen.RenderUnavailable` without). The caption (the
+        task) is drawn above it."""
         if self.render_mode is None:
             return None
         try:
-            return self.envs[index].render()
+            frame = self.envs[index].render()
         except Exception as error:  # no GL context: the type depends on the back end
             raise unavailable(error) from error
+        return captioned(frame, caption)
 
     def trace(self, index: int = 0) -> dict[str, dict[str, np.ndarray]]:
         """What ``--record`` plots where it cannot render (:mod:`lotus.envs.trace_plot`): panel

@@ -28,6 +28,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from lotus.envs.caption import captioned
 from lotus.envs.dexart import labels as lab
 from lotus.envs.dexart.objects import CATEGORIES, PART_NAME, ObjectInstance, instances
 from lotus.envs.dexart.scene import CAMERA, HAND_PARTS, SceneIndex, scene_model
@@ -195,14 +196,14 @@ class DexArtVec:
     def render(self, index: int = 0, caption: str = "") -> np.ndarray | None:
         """An RGB frame of env ``index`` from the scene's ``side`` camera (needs offscreen GL:
         ``MUJOCO_GL=egl`` or ``osmesa``; raises :class:`~lotus.envs.offscreen.RenderUnavailable`
-        without). The caption is not drawn."""
+        without). The caption (the task) is drawn above it."""
         if self.render_mode is None:
             return None
         m = self.models[index]
         if self._renderer is None or self._renderer.model is not m:
             self._renderer = make_renderer(m, 240, 320)
         self._renderer.update_scene(self.datas[index], camera=CAMERA)
-        return self._renderer.render()
+        return captioned(self._renderer.render(), caption)
 
     def trace(self, index: int = 0) -> dict[str, dict[str, np.ndarray]]:
         """What ``--record`` plots where it cannot render (:mod:`lotus.envs.trace_plot`): panel

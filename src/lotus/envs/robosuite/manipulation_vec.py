@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from lotus.envs.caption import captioned
 from lotus.envs.offscreen import make_renderer
 from lotus.envs.robosuite import labels as lab
 from lotus.envs.robosuite.fast_control import FastControl
@@ -232,7 +233,8 @@ class RobosuiteVec:
     def render(self, index: int = 0, caption: str = "") -> np.ndarray | None:
         """An RGB frame of env ``index`` from robosuite's ``frontview`` camera, drawn by MuJoCo's
         renderer (needs offscreen GL: ``MUJOCO_GL=egl`` or ``osmesa``; raises
-        :class:`~lotus.envs.offscreen.RenderUnavailable` without). The caption is not drawn."""
+        :class:`~lotus.envs.offscreen.RenderUnavailable` without). The caption (the task) is
+        drawn above it."""
         if self.render_mode is None:
             return None
         model = self.envs[index].sim.model._model
@@ -241,7 +243,7 @@ class RobosuiteVec:
                 self._renderer.close()
             self._renderer = make_renderer(model, *FRAME_SIZE)
         self._renderer.update_scene(self.envs[index].sim.data._data, camera=CAMERA)
-        return self._renderer.render()
+        return captioned(self._renderer.render(), caption)
 
     def trace(self, index: int = 0) -> dict[str, dict[str, np.ndarray]]:
         """What ``--record`` plots where it cannot render (:mod:`lotus.envs.trace_plot`): panel
