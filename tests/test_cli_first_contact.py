@@ -36,8 +36,8 @@ def _env(extra_path: str | None = None) -> dict[str, str]:
 
 def _lotus(args: list[str], cwd: Path, extra_path: str | None = None
            ) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([*LOTUS, "train", *args], cwd=cwd, env=_env(extra_path), capture_output=True,
-                          text=True, timeout=TIMEOUT)
+    return subprocess.run([*LOTUS, "train", *args], cwd=cwd, env=_env(extra_path),
+                          capture_output=True, text=True, timeout=TIMEOUT)
 
 
 def _snapshot(folder: Path) -> dict[str, bytes]:

@@ -43,7 +43,8 @@ def _eval_record(run: Path, out: Path, gl: str | None) -> subprocess.CompletedPr
         import torch
         torch.set_num_threads(1)
         from lotus.cli.commands import eval_main
-        raise SystemExit(eval_main([{str(run)!r}, "--episodes", "1", "--json",
+        # Two scored episodes, both recorded (a GIF shows the evaluation's own episodes).
+        raise SystemExit(eval_main([{str(run)!r}, "--episodes", "2", "--json",
                                     {str(out.with_suffix(".json"))!r}, "--record", {str(out)!r},
                                     "--record-episodes", "2"]))
     """)
@@ -75,8 +76,12 @@ def test_with_egl_eval_record_writes_frames(faucet_run, tmp_path):
     frames = imageio.mimread(out)
     # Two episodes of EPISODE steps and their start frames (the GIF writer folds the second
     # of holding the last frame into that frame's duration).
-    assert len(frames) == 2 * (EPISODE + 1) and frames[0].shape == (240, 320, 3)
-    assert frames[0].std() > 10  # a scene, not a blank frame
+    # Each frame: the task's caption on a band above the 240 x 320 scene.
+    assert len(frames) == 2 * (EPISODE + 1) and frames[0].shape[1:] == (320, 3)
+    assert frames[0].shape[0] > 240
+    assert frames[0][-240:].std() > 10  # a scene, not a blank frame
+    band = frames[0][: frames[0].shape[0] - 240]
+    assert (band < 128).any()  # the caption's text
 
 
 def test_headless_machines_ask_mujoco_for_egl_before_it_loads() -> None:

@@ -126,6 +126,11 @@ def evaluate(
         torch.set_rng_state(state)
     finally:
         agent.train(was_training)
+        # A rendering world holds a GL context: free it now (at interpreter exit an EGL context
+        # prints errors, its library being unloaded first).
+        close = getattr(getattr(env, "world", None), "close", None)
+        if recorder is not None and callable(close):
+            close()
     result = {"tasks": tasks, "seed": seed, "gamma": gamma, "deterministic": deterministic,
               **({"env_options": env_options} if env_options else {}), **summarise(records)}
     if keep_episodes:

@@ -220,7 +220,7 @@ def write_episodes(recorder: EpisodeRecorder, cfg: Config, path: str | Path, fps
 
 def record(agent: Any, cfg: Config, path: str | Path, tasks: str | None = None,
            episodes: int = 3, seed: int = 0, deterministic: bool = False,
-           fps: int = 4, frames: bool | None = None) -> Recording:
+           fps: int = 4, frames: bool | None = None) -> Path:
     """Evaluate ``episodes`` episodes (one per env, as ``lotus eval`` with as many episodes)
     and record them into ``path``; see :func:`write_episodes`. ``frames``: True insists on
     frames, False on the plot, None (default) tries frames first."""
@@ -229,4 +229,4 @@ def record(agent: Any, cfg: Config, path: str | Path, tasks: str | None = None,
     recorder = EpisodeRecorder(episodes, frames)
     evaluate(agent, cfg, tasks=tasks, episodes=episodes, seed=seed, num_envs=episodes,
              deterministic=deterministic, recorder=recorder)
-    return write_episodes(recorder, cfg, path, fps)
+    return write_episodes(recorder, cfg, path, fps).path
