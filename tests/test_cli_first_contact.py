@@ -71,8 +71,10 @@ BAD_INPUTS = {
     "sac on letterworld": (["--algo", "sac"], "sac on env 'letterworld'"),
     "zero frames": (["--frames", "0"], "'frames': expected a positive integer, got 0"),
     "negative frames": (["--frames", "-64"], "expected a positive integer, got -64"),
-    # Needs the env built (its propositions), so it comes after torch: still one line, no folder.
     "unknown proposition": (["--tasks", "F zz"], "uses ['zz']"),
+    "unknown proposition, zones": (["--env", "zones", "--tasks", "F a"], "uses ['a']"),
+    # Needs the env built (the option goes to its constructor): after torch, still one line.
+    "unknown env option": (["env.options.bogus=1"], "config key 'env.options'"),
 }
 
 
@@ -106,7 +108,10 @@ def test_one_line_errors_come_before_torch_loads(tmp_path: Path) -> None:
         from lotus.cli import main
         cases = [["--env", "nosuch"], ["--tasks", "F (a &"], ["--tasks", "G a"],
                  ["ppo.gama=1"], ["--algo", "sac"], ["--env", "zones", "--tasks", "Foo_1_2"],
-                 ["--env", "zones", "--frames", "0"]]
+                 ["--env", "zones", "--frames", "0"], ["--env", "zones", "--tasks", "F a"],
+                 ["--env", "faucet", "--tasks", "F lid_opened"], ["--tasks", "F zz"],
+                 ["--env", "stack", "--tasks", "F zz"], ["--out", "notes.txt"]]
+        open("notes.txt", "w").write("mine")
         for args in cases:
             assert main(["train", "--out", "run", *args]) == 2, args
         heavy = sorted(m for m in ("torch", "mujoco", "robosuite") if m in sys.modules)
@@ -116,7 +121,7 @@ def test_one_line_errors_come_before_torch_loads(tmp_path: Path) -> None:
                           capture_output=True, text=True, timeout=TIMEOUT)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "loaded: []"
-    assert not (tmp_path / "run").exists()
+    assert not (tmp_path / "run").exists() and (tmp_path / "notes.txt").read_text() == "mine"
 
 
 # --------------------------------------------------------------------------- a missing extra
@@ -262,3 +267,21 @@ def test_the_torch_free_name_lists_agree_with_the_registries() -> None:
     assert set(ENV_NAMES) == set(_env_factories())
     assert set(BUILTIN_ENCODERS) == set(available())
     assert set(ROBOSUITE_ENVS) == set(FACTORIES)
+
+
+@pytest.mark.parametrize("env, options", [
+    ("letterworld", {}), ("letterworld", {"fixed_map": False}), ("bootcamp", {}), ("zones", {}),
+    ("faucet", {}), ("adroit_door", {}), ("stack", {}), ("cleanup", {"action_space": "primitives"}),
+])
+def test_the_propositions_found_without_building_are_the_envs(env: str, options: dict) -> None:
+    from lotus.experiments.config import resolve
+    from lotus.experiments.factories import make_env
+    from lotus.experiments.preflight import env_propositions
+
+    cfg = resolve(overrides=[f"env.name={env}", *(f"env.options.{k}={v}"
+                                                  for k, v in options.items())])
+    built = make_env(cfg, num_envs=1)
+    try:
+        assert env_propositions(cfg) == tuple(built.propositions)
+    finally:
+        built.close()

@@ -1,11 +1,13 @@
 """What can be checked about a run before anything heavy loads: the env name, the task's form,
-the algorithm against the env's actions, the extra the env needs, the run folder's path.
+the propositions it may use, the algorithm against the env's actions, the extra the env needs,
+the run folder's path.
 
 ``lotus train`` runs :func:`preflight` right after reading its config, before importing torch,
 MuJoCo or robosuite, so these mistakes are one line in well under a second (a config's own keys
-and types are checked by ``lotus.experiments.config.validate`` when it is read). What needs the
-environment built (a formula over propositions the env does not label, an env option it does
-not take) is checked when it is built, which ``train`` does before it creates the run folder.
+and types are checked by ``lotus.experiments.config.validate`` when it is read). The env's
+propositions are found as its world finds them, without MuJoCo (``env_propositions``); what
+needs the environment built (an env option it does not take, a Gymnasium id's propositions) is
+checked when it is built, which ``train`` does before it creates the run folder.
 """
 
 from __future__ import annotations
@@ -34,21 +36,62 @@ def check_env_name(name: str) -> None:
                           f"(known: {', '.join(ENV_NAMES)}, or a registered Gymnasium id)")
 
 
-def check_task_text(text: str) -> None:
-    """The task's form, without the env: a sampler name must name a known family with the right
-    numbers; a formula must parse, still need progressing, and be co-safe (the same checks, and
-    messages, as the env's; which propositions it may use is the env's to say)."""
+def env_propositions(cfg: Config) -> tuple[str, ...] | None:
+    """The propositions env ``cfg.env.name`` will label under ``cfg.env.options``, found as its
+    world finds them but without building anything heavy (no torch, MuJoCo or robosuite): the
+    grid worlds are built (numpy, one env), the others read the label modules their worlds read.
+    ``None`` where that is not possible (a Gymnasium id) or fails: the env's build decides."""
+    name, options = cfg.env.name, dict(cfg.env.options)
+    try:
+        if name == "letterworld":
+            from lotus.envs.letterworld_vec import LetterWorldVec
+
+            return tuple(LetterWorldVec(1, None, **options).propositions)
+        if name == "bootcamp":
+            from lotus.envs.bootcamp import LTLBootcampVec
+
+            return tuple(LTLBootcampVec(1, None, **options).propositions)
+        if name == "zones":
+            from lotus.envs.zones.config import ZoneConfig
+
+            return tuple(ZoneConfig.from_options(**options).propositions)
+        if name in ("toilet", "trashcan", "faucet", "dispenser"):
+            from lotus.envs.dexart.labels import propositions
+
+            return tuple(propositions(name))
+        if name == "adroit_door":
+            from lotus.envs.adroit.labels import PROPOSITIONS
+
+            return tuple(PROPOSITIONS)
+        if name in ROBOSUITE_ENVS:
+            from lotus.envs.robosuite.labels import propositions as robosuite_propositions
+
+            return tuple(robosuite_propositions(name))
+    except Exception:  # an option the world refuses: its build says so, in its own words
+        return None
+    return None
+
+
+def check_task_text(text: str, env_propositions: tuple[str, ...] | None = None,
+                    env: str = "the environment") -> None:
+    """The task, without building the env: a sampler name must name a known family with the
+    right numbers (and build over ``env_propositions`` when they are known); a formula must
+    parse, still need progressing, be co-safe and use only ``env_propositions`` (when known):
+    the same checks, and messages, as the env's own."""
     from lotus.envs.tasks import check_task, is_sampler_name
     from lotus.ltl.analysis import propositions
     from lotus.ltl.parser import parse
-    from lotus.ltl.samplers import check_sampler_name
+    from lotus.ltl.samplers import check_sampler_name, make_sampler
 
     if is_sampler_name(text):
         check_sampler_name(text)
+        if env_propositions is not None:
+            make_sampler(text, list(env_propositions))
         return
     formula = parse(text)
-    # Every proposition counts as labelled here: the env checks them when it is built.
-    check_task(formula, propositions(formula), "the environment")
+    # Unknown propositions: every one counts as labelled, and the env checks them when built.
+    labelled = propositions(formula) if env_propositions is None else env_propositions
+    check_task(formula, labelled, env)
 
 
 def check_run_dir(path: Path) -> None:
@@ -67,7 +110,7 @@ def preflight(cfg: Config) -> Config:
     if cfg.algo.name == "sac" and cfg.env.name in DISCRETE_ENVS:
         raise ConfigError(f"config key 'algo.name': sac on env {cfg.env.name!r}: SAC needs "
                           "continuous (Box) actions and this env's are discrete; use ppo")
-    check_task_text(cfg.env.tasks)
+    check_task_text(cfg.env.tasks, env_propositions(cfg), f"env {cfg.env.name!r}")
     check_extra(cfg.env.name)
     check_run_dir(cfg.run_dir())
     return cfg
