@@ -8,10 +8,11 @@ and the current observation, and checkpoints are only taken between iterations (
 the rollout buffer and the embedding cache are empty; SAC's replay buffer is saved whole). What
 is NOT reproduced: wall-clock columns (``time``, ``fps``) and TensorBoard event files (new events
 are appended; ``purge_step`` hides the overlap). A run killed mid-iteration restarts from its
-last checkpoint (the frames since are simply redone). On CUDA, bit-identity also needs
-``deterministic=true`` (some scatter kernels are non-deterministic). Resuming in a new process
-is also bit-identical: tasks are stored as formulas, not ids, and embedding batches follow
-first-occurrence order, never formula ids (which differ per process).
+last checkpoint (the frames since are simply redone); SIGINT or SIGTERM instead let the
+iteration under way finish and write a checkpoint there, so nothing is redone. On CUDA,
+bit-identity also needs ``deterministic=true`` (some scatter kernels are non-deterministic).
+Resuming in a new process is also bit-identical: tasks are stored as formulas, not ids, and
+embedding batches follow first-occurrence order, never formula ids (which differ per process).
 """
 
 from __future__ import annotations
