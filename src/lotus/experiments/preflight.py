@@ -109,7 +109,8 @@ def preflight(cfg: Config) -> Config:
     check_env_name(cfg.env.name)
     if cfg.algo.name == "sac" and cfg.env.name in DISCRETE_ENVS:
         raise ConfigError(f"config key 'algo.name': sac on env {cfg.env.name!r}: SAC needs "
-                          "continuous (Box) actions and this env's are discrete; use ppo")
+                          "a bounded Box action space, and this env's actions are discrete; "
+                          "use ppo")
     check_task_text(cfg.env.tasks, env_propositions(cfg), f"env {cfg.env.name!r}")
     check_extra(cfg.env.name)
     check_run_dir(cfg.run_dir())
