@@ -271,7 +271,8 @@ def test_the_torch_free_name_lists_agree_with_the_registries() -> None:
 
 @pytest.mark.parametrize("env, options", [
     ("letterworld", {}), ("letterworld", {"fixed_map": False}), ("bootcamp", {}), ("zones", {}),
-    ("faucet", {}), ("adroit_door", {}), ("stack", {}), ("cleanup", {"action_space": "primitives"}),
+    ("faucet", {}), ("toilet_multi", {}), ("adroit_door", {}), ("stack", {}),
+    ("cleanup", {"action_space": "primitives"}),
 ])
 def test_the_propositions_found_without_building_are_the_envs(env: str, options: dict) -> None:
     from lotus.experiments.config import resolve

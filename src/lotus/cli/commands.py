@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import shlex
 import sys
 from collections.abc import Sequence
@@ -49,6 +50,7 @@ def train_main(argv: Sequence[str]) -> int:
     # checked before torch, MuJoCo or robosuite load, so a mistake is one line in well under a
     # second (docs/benchmarks.md).
     from lotus.experiments.config import frame_budget, resolve
+    from lotus.experiments.json_out import dumps
     from lotus.experiments.preflight import preflight
 
     # Intermixed: overrides may come before, between or after the flags.
@@ -78,14 +80,13 @@ def train_main(argv: Sequence[str]) -> int:
         print(f"lotus: interrupted at {stop.frames} frames; resume with: {shlex.join(resume)}",
               file=sys.stderr)
         return stop.exit_code
-    last = run.history[-1] if run.history else {}
     summary = {"run_dir": str(run.run_dir), "frames": run.frames, "updates": run.updates,
-               **{k: last[k] for k in ("return", "success_rate", "fps") if k in last}}
+               **_last_values(run.history, ("return", "success_rate", "fps"))}
     # The budget asked for and the one trained (whole iterations), beside the config.
     write_run_record(run.run_dir, {"status": "done", "requested_frames": run.requested_frames,
                                    "frame_budget": frame_budget(run.config), "frames": run.frames,
                                    "updates": run.updates})
-    print(json.dumps(summary))
+    print(dumps(summary))  # no finished episode: "return": null, not NaN
     return 0
 
 
@@ -101,6 +102,18 @@ def write_run_record(run_dir: Path, fields: dict[str, Any]) -> None:
         record = {}
     record = {**(record if isinstance(record, dict) else {}), **fields}
     atomic_write_bytes(path, (json.dumps(record, indent=2) + "\n").encode())
+
+
+def _last_values(history: list[dict[str, float]], keys: Sequence[str]) -> dict[str, float]:
+    """Each key's value in the last row of ``history`` that has one: a row whose update finished
+    no episode has no return (an empty cell), which the one before it does have. NaN (later
+    null) where no row has a value."""
+    out: dict[str, float] = {}
+    for key in keys:
+        values = [row[key] for row in history if key in row]
+        if values:
+            out[key] = next((v for v in reversed(values) if math.isfinite(v)), math.nan)
+    return out
 
 
 def _eval_parser() -> argparse.ArgumentParser:
@@ -133,10 +146,11 @@ def _eval_parser() -> argparse.ArgumentParser:
 
 
 def eval_main(argv: Sequence[str]) -> int:
-
     from lotus.api import load
     from lotus.experiments.config import _parse_scalar
     from lotus.experiments.factories import configure_torch
+    from lotus.experiments.json_out import dumps
+    from lotus.experiments.provenance import software
 
     args = _eval_parser().parse_args(list(argv))
     if args.episodes <= 0:
@@ -166,17 +180,17 @@ def eval_main(argv: Sequence[str]) -> int:
                               recorder=recorder)
     result["run_dir"] = str(args.run_dir)
     result["encoder"] = trained.config.encoder.name
+    result["software"] = software(trained.config.device)
     path = Path(args.json_path or Path(args.run_dir) / default_eval_name(result["tasks"],
                                                                         args.seed))
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=2) + "\n")
+    path.write_text(dumps(result, indent=2) + "\n")
     if recorder is not None:
         recording = write_episodes(recorder, trained.config, args.record)
         result["record"] = recording.summary()
         print(f"lotus: {recording.line()}", file=sys.stderr)
     result["json"] = str(path)
-    json.dump({k: v for k, v in result.items() if k != "records"}, sys.stdout, indent=2)
-    print()
+    print(dumps({k: v for k, v in result.items() if k != "records"}, indent=2))
     return 0
 
 

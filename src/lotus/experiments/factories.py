@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import random
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -22,8 +23,10 @@ from lotus.experiments.config import Config, ConfigError, resolve_variant
 from lotus.representation.addon import LotusAddon
 from lotus.rl.agent import Agent
 from lotus.rl.algorithm import Algorithm
+from lotus.rl.normalize import ObsNormalizer
 from lotus.rl.ppo import PPO
 from lotus.rl.sac import SAC, SACAgent
+from lotus.rl.sac_hybrid import HybridSpec, hybrid_spec_of
 
 # --------------------------------------------------------------------------- torch
 
@@ -64,21 +67,34 @@ def _env_factories(batched: bool = True) -> dict[str, Any]:
             **adroit_factories(batched), **robosuite_factories(batched)}
 
 
+def _env_options(cfg: Config, overrides: dict[str, Any]) -> dict[str, Any]:
+    """The factory's options: ``env.options`` and ``overrides``. With ``progress_shaping``
+    and no ``shaping_gamma``, the shaping's γ is the algorithm's discount, which its policy
+    invariance needs (lotus.envs.shaping)."""
+    options = {**cfg.env.options, **overrides}
+    if options.get("progress_shaping") and "shaping_gamma" not in options:
+        options["shaping_gamma"] = cfg.gamma
+    return options
+
+
 def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,
              num_envs: int | None = None, **overrides: Any):
     """The batched task environment of ``cfg.env`` (``tasks``/``num_envs``/options override it).
 
-    ``env.name`` is ``letterworld``, ``bootcamp``, ``zones``, or a Gymnasium id with a vector
-    entry point; ``env.options`` go to the factory (``fixed_map``, ``agent_centric``,
-    ``timeout`` ...).
+    ``env.name`` is ``letterworld``, ``bootcamp``, ``zones`` ... (the built-in factories), a
+    ``lotus/`` Gymnasium id with a vector entry point, or your own env (``own_env``): any other
+    registered Gymnasium id, or ``module:factory``. ``env.options`` go to the factory
+    (``fixed_map``, ``agent_centric``, ``timeout`` ...).
     """
     import gymnasium as gym
 
     factories = _env_factories()
-    options = {**cfg.env.options, **overrides}
+    options = _env_options(cfg, overrides)
     n = num_envs or cfg.env.num_envs
     task = tasks or cfg.env.tasks
-    if cfg.env.name in factories:
+    if is_own_env(cfg.env.name):
+        env = own_env(cfg.env.name, n, task, options)
+    elif cfg.env.name in factories:
         try:
             env = factories[cfg.env.name](n, task, **options)
         except TypeError as error:  # an unknown option: name it
@@ -94,12 +110,59 @@ def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,
     return env
 
 
+def is_own_env(name: str) -> bool:
+    """``module:factory``, or a Gymnasium id that is not one of lotus's own."""
+    import gymnasium as gym
+
+    return ":" in name or (name in gym.registry and not name.startswith("lotus/"))
+
+
+def own_env(name: str, num_envs: int, tasks: str | None, options: dict[str, Any]):
+    """Your own env as a batched TL-MDP (``lotus.envs.gym_world``). ``name``: a Gymnasium id or
+    ``module:factory`` (called with the remaining options); options ``labelling``
+    (``module:function``, default: no propositions) and ``propositions`` (default the labelling
+    function's ``propositions`` attribute). ``tasks``: a sampler, a formula, or ``none`` for no
+    task (also what the default task, LetterWorld's sampler, means for an env whose labelling
+    declares no propositions)."""
+    import gymnasium as gym
+
+    from lotus.envs.gym_world import load_object, make_task_env, no_labels
+
+    def load(path: str, key: str) -> Any:
+        try:
+            return load_object(path)
+        except ValueError as error:
+            raise ConfigError(f"config key {key!r}: {error}") from None
+
+    options = dict(options)
+    labelling = no_labels
+    if options.get("labelling") is not None:
+        labelling = load(str(options.pop("labelling")), "env.options.labelling")
+    propositions = options.pop("propositions", None)
+    if propositions is None:
+        propositions = getattr(labelling, "propositions", ())
+    if isinstance(propositions, str):  # "a,b" or "a b" from the command line
+        propositions = propositions.replace(",", " ").split()
+    factory = load(name, "env.name") if ":" in name else partial(gym.make, name)
+
+    def make_one() -> gym.Env:
+        return factory(**options)
+
+    no_task = tasks is None or str(tasks).strip().lower() in ("none", "true") or (
+        not propositions and tasks == Config().env.tasks)
+    try:
+        return make_task_env(make_one, labelling, tuple(propositions),
+                             tasks=None if no_task else tasks, num_envs=num_envs)
+    except TypeError as error:  # a factory's unknown option, or an observation space we refuse
+        raise ConfigError(f"config key 'env.name' ({name}): {error}") from None
+
+
 def make_single_env(cfg: Config, tasks: str | None = None, **overrides: Any):
     """One (not batched, not auto-resetting) task environment of ``cfg.env``; for recording."""
     import gymnasium as gym
 
     factories = _env_factories(batched=False)
-    options = {**cfg.env.options, **overrides}
+    options = _env_options(cfg, overrides)
     task = tasks or cfg.env.tasks
     if cfg.env.name in factories:
         return factories[cfg.env.name](task, **options)
@@ -138,14 +201,36 @@ def build_agent(cfg: Config, spec: dict[str, Any], device: torch.device) -> Agen
             agent: Agent | SACAgent = SACAgent(
                 spec["obs_shape"], spec["action_space"], encoder, obs_net=cfg.agent.obs_net,
                 actor_hidden=cfg.sac.actor_hidden, critic_hidden=cfg.sac.critic_hidden,
-                addon=addon)
+                addon=addon, hybrid=sac_hybrid_spec(cfg),
+                normalize_obs=cfg.sac.normalize_obs)
         except ValueError as error:  # a discrete env (LetterWorld)
             raise ConfigError(f"config key 'algo.name': sac on env {cfg.env.name!r}: "
                               f"{error}") from None
         return agent.to(device)
+    obs_norm = (ObsNormalizer(spec["obs_shape"], cfg.ppo.clip_obs) if cfg.ppo.norm_obs
+                else None)
     return Agent(spec["obs_shape"], spec["action_space"], encoder, obs_net=cfg.agent.obs_net,
                  actor_hidden=cfg.agent.actor_hidden, critic_hidden=cfg.agent.critic_hidden,
-                 task_grad=cfg.agent.task_grad, addon=addon).to(device)
+                 task_grad=cfg.agent.task_grad, addon=addon, obs_norm=obs_norm).to(device)
+
+
+def sac_hybrid_spec(cfg: Config) -> HybridSpec | None:
+    """The primitives the hierarchical SAC head chooses among (``sac.policy_head``), or None
+    for the flat head. ``auto`` is hierarchical exactly for the primitive action spaces (env
+    option ``action_space=primitives``)."""
+    primitives = cfg.env.options.get("action_space") == "primitives"
+    head = cfg.sac.policy_head
+    if head == "auto":
+        head = "hierarchical" if primitives else "flat"
+    if head == "flat":
+        return None
+    if not primitives:
+        raise ConfigError("config key 'sac.policy_head': hierarchical needs a primitive action "
+                          "space (env.options.action_space=primitives, the robosuite tasks); "
+                          f"env {cfg.env.name!r} has none: use flat or auto")
+    from lotus.envs.robosuite.primitives import PARAM_DIMS, PRIMITIVES  # no robosuite import
+
+    return hybrid_spec_of(PARAM_DIMS, PRIMITIVES)
 
 
 def load_agent(run_dir: str | Path, device: str = "cpu") -> tuple[Agent | SACAgent, Config]:
@@ -155,6 +240,10 @@ def load_agent(run_dir: str | Path, device: str = "cpu") -> tuple[Agent | SACAge
 
     state = ckpt.load(Path(run_dir) / ckpt.CHECKPOINT, map_location=device)
     cfg = Config.from_dict(state["config"])
+    if "policy_head" not in state["config"].get("sac", {}):
+        # A run from before sac.policy_head: its primitive runs had the flat head, which
+        # "auto" would no longer build.
+        cfg.sac.policy_head = "flat"
     cfg.device = device
     agent = build_agent(cfg, state["agent_spec"], torch.device(device))
     agent.load_state_dict(state["model"])

@@ -19,15 +19,26 @@ from lotus.extras import ROBOSUITE_ENVS, check_extra
 
 # The training config's env names (``lotus.experiments.factories._env_factories``; a test checks
 # that they agree), listed here so that checking one imports no environment.
-ENV_NAMES = ("letterworld", "bootcamp", "zones", "toilet", "trashcan", "faucet", "dispenser",
-             "adroit_door", *ROBOSUITE_ENVS)
+DEXART_ENVS = ("toilet", "trashcan", "faucet", "dispenser")
+ENV_NAMES = ("letterworld", "bootcamp", "zones", *DEXART_ENVS,
+             *(f"{name}_multi" for name in DEXART_ENVS), "adroit_door", *ROBOSUITE_ENVS)
 # The ones with discrete actions, on which SAC cannot run.
 DISCRETE_ENVS = ("letterworld", "bootcamp")
 
 
+def is_own_env(name: str) -> bool:
+    """``module:factory``, or a Gymnasium id that is not one of lotus's own (your own env,
+    ``lotus.experiments.factories.own_env``): imported only when the env is built. The same test
+    as ``factories.is_own_env``, here because that module imports torch."""
+    import gymnasium as gym
+
+    return ":" in name or (name in gym.registry and not name.startswith("lotus/"))
+
+
 def check_env_name(name: str) -> None:
-    """A training env name or a registered Gymnasium id, else a ``ConfigError``."""
-    if name in ENV_NAMES:
+    """A training env name, a registered Gymnasium id or ``module:factory``, else a
+    ``ConfigError``."""
+    if name in ENV_NAMES or ":" in name:  # module:factory is checked when it is loaded
         return
     import gymnasium as gym  # loaded by `import lotus` already; imports no env
 
@@ -55,10 +66,14 @@ def env_propositions(cfg: Config) -> tuple[str, ...] | None:
             from lotus.envs.zones.config import ZoneConfig
 
             return tuple(ZoneConfig.from_options(**options).propositions)
-        if name in ("toilet", "trashcan", "faucet", "dispenser"):
+        if name in DEXART_ENVS:
             from lotus.envs.dexart.labels import propositions
 
             return tuple(propositions(name))
+        if name.endswith("_multi") and name[: -len("_multi")] in DEXART_ENVS:
+            from lotus.envs.dexart.labels import multi_propositions
+
+            return tuple(multi_propositions(name[: -len("_multi")]))
         if name == "adroit_door":
             from lotus.envs.adroit.labels import PROPOSITIONS
 
@@ -111,7 +126,8 @@ def preflight(cfg: Config) -> Config:
         raise ConfigError(f"config key 'algo.name': sac on env {cfg.env.name!r}: SAC needs "
                           "a bounded Box action space, and this env's actions are discrete; "
                           "use ppo")
-    check_task_text(cfg.env.tasks, env_propositions(cfg), f"env {cfg.env.name!r}")
+    if not is_own_env(cfg.env.name):  # your own env reads its tasks itself ("none", "true")
+        check_task_text(cfg.env.tasks, env_propositions(cfg), f"env {cfg.env.name!r}")
     check_extra(cfg.env.name)
     check_run_dir(cfg.run_dir())
     return cfg

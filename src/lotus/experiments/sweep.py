@@ -6,7 +6,8 @@ Layout of a sweep folder::
     <out>/runs/<run_id>/             one `lotus train` folder per run (config.yaml, progress.csv,
                                      checkpoint.pt) plus
         eval/<split>.json            summary + per-episode records (env, episode, task, return ...)
-        run.json                     status, frames, train seconds, peak memory, eval summaries
+        run.json                     status, frames, train seconds, peak memory, eval summaries,
+                                     the software it ran on (lotus.experiments.provenance)
         error.txt                    the traceback of a failed attempt
 
 A run whose ``run.json`` says ``done`` for the sweep's frames and splits is skipped; an interrupted
@@ -27,6 +28,7 @@ from typing import Any
 
 from lotus.experiments.checkpoint import CHECKPOINT, atomic_write_bytes
 from lotus.experiments.config import ConfigError
+from lotus.experiments.json_out import dumps
 from lotus.experiments.sweep_spec import RunSpec, SweepSpec
 
 RUN_RECORD = "run.json"
@@ -34,7 +36,7 @@ BACKENDS = ("local", "ray")
 
 
 def write_json(path: Path, data: Any) -> None:
-    atomic_write_bytes(path, (json.dumps(data, indent=2) + "\n").encode())
+    atomic_write_bytes(path, (dumps(data, indent=2) + "\n").encode())  # NaN as null
 
 
 def read_record(run_dir: Path) -> dict[str, Any] | None:
@@ -87,6 +89,7 @@ def run_one(run: RunSpec, episodes: int, eval_seed: int, eval_num_envs: int | No
     from lotus.experiments.config import frame_budget
     from lotus.experiments.evaluate import evaluate
     from lotus.experiments.factories import configure_torch
+    from lotus.experiments.provenance import software
     from lotus.experiments.train import train
     from lotus.ltl.automaton import AutomatonTooLargeError
 
@@ -131,11 +134,14 @@ def run_one(run: RunSpec, episodes: int, eval_seed: int, eval_num_envs: int | No
         record = {**base, "status": "done", "frames": result.frames, "updates": result.updates,
                   "train_seconds": train_seconds,
                   "seconds_per_update": train_seconds / max(result.updates, 1),
-                  "peak_rss_mb": peak_rss_mb(), "eval": evals, "finished": time.time()}
+                  "peak_rss_mb": peak_rss_mb(), "eval": evals, "finished": time.time(),
+                  # And which install, after train set the run's thread count: a resumed run
+                  # records the process that finished it.
+                  "software": software(cfg.device)}
     except Exception as error:
         (run_dir / "error.txt").write_text(traceback.format_exc())
         record = {**base, "status": "failed", "error": f"{type(error).__name__}: {error}",
-                  "finished": time.time()}
+                  "finished": time.time(), "software": software(cfg.device)}
     write_json(run_dir / RUN_RECORD, record)
     return record
 

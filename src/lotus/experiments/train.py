@@ -222,6 +222,12 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None,
     if resume and checkpoint_path.exists():
         state = ckpt.load(checkpoint_path)
         saved = Config.from_dict(state["config"])
+        if "policy_head" not in state["config"].get("sac", {}):
+            # A run from before sac.policy_head had the flat head, which "auto" would no
+            # longer build on primitives: it goes on with the head it was trained with.
+            saved.sac.policy_head = "flat"
+            if cfg.sac.policy_head == "auto":
+                cfg.sac.policy_head = "flat"
         _check_recorded(saved, checkpoint_path)
         cfg = _check_resume_config(saved, cfg)
     elif checkpoint_path.exists():
@@ -285,7 +291,7 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None,
                 if algo.iterations % cfg.log.interval == 0:
                     row = {"update": algo.iterations, "frames": algo.global_step,
                            "time": elapsed, "fps": fps, "episodes": len(episodes),
-                           **logger.episode_means(), **stats}
+                           **logger.episode_means(finished=len(episodes)), **stats}
                     logger.log(row)
                 logger.progress(algo.global_step, fps)
                 if algo.iterations % cfg.checkpoint_every == 0 and not signals:

@@ -23,3 +23,9 @@ class PPOConfig:
     max_grad_norm: float = 0.5
     norm_adv: bool = False  # torch-ac (LTL2Action) does not normalise advantages
     timeout_as_terminal: bool = True  # LTL2Action: no bootstrapping through the 75-step timeout
+    # Running normalisation (lotus.rl.normalize, Stable-Baselines3's VecNormalize semantics), off
+    # in LTL2Action's settings; the dense-reward manipulation presets turn both on.
+    norm_obs: bool = False  # observations by their running mean / std (the agent's obs_norm)
+    norm_reward: bool = False  # rewards by the running std of the discounted return
+    clip_obs: float = 10.0  # normalised observations are clipped to ±clip_obs
+    clip_reward: float = 10.0  # scaled rewards are clipped to ±clip_reward

@@ -4,9 +4,11 @@ torch is loaded. ``lotus.rl.sac`` re-exports it."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 ADDON_SAMPLES = ("redraw", "replayed")
+POLICY_HEADS = ("auto", "flat", "hierarchical")
 
 
 @dataclass
@@ -41,6 +43,24 @@ class SACConfig:
     # around the current ψ̂ and the critics see ψ̂ itself; ``replayed`` feeds the critics the
     # sample stored at collection, as PPO does (see ``SAC``: it diverged on ZoneEnv).
     addon_samples: str = "redraw"
+    # The policy's structure: ``flat`` (a tanh-Gaussian over the whole Box), ``hierarchical``
+    # (MAPLE's task policy over primitives plus a parameter policy per primitive,
+    # ``lotus.rl.sac_hybrid``; primitive action spaces only) or ``auto``: hierarchical for the
+    # primitive action spaces (env option ``action_space=primitives``), flat otherwise.
+    policy_head: str = "auto"
+    # The hierarchical head's targets: the task policy's entropy ``factor · log k`` (MAPLE's
+    # ``one_hot_factor`` 0.5), the parameter policy's this much per parameter the chosen
+    # primitive reads (MAPLE: −1 per dimension); and the task temperature's start (None: alpha).
+    task_target_entropy_factor: float = 0.5
+    param_target_entropy_per_dim: float = -1.0
+    task_alpha: float | None = None
+    # A constant multiplier of the rewards in the critics' target (MAPLE's robosuite runs scale
+    # the env reward to 5 at most); 1 leaves them as the env pays.
+    reward_scale: float = 1.0
+    # Running mean / variance normalisation of the observations the actor and the critics see
+    # (``lotus.rl.normalize``): updated in collection, stored with the agent, frozen in
+    # evaluation.
+    normalize_obs: bool = False
 
     def __post_init__(self) -> None:
         checks = {
@@ -49,7 +69,13 @@ class SACConfig:
             "buffer_size": self.buffer_size >= 1, "learning_starts": self.learning_starts >= 0,
             "utd_ratio": self.utd_ratio > 0, "alpha": self.alpha > 0,
             "steps_per_iteration": self.steps_per_iteration >= 1,
+            "task_target_entropy_factor": 0 <= self.task_target_entropy_factor < 1,
+            "reward_scale": self.reward_scale > 0 and math.isfinite(self.reward_scale),
+            "task_alpha": self.task_alpha is None or self.task_alpha > 0,
         }
+        if self.policy_head not in POLICY_HEADS:
+            raise ValueError(f"sac: policy_head must be one of {list(POLICY_HEADS)}, got "
+                             f"{self.policy_head!r}")
         if self.addon_samples not in ADDON_SAMPLES:
             raise ValueError(f"sac: addon_samples must be one of {list(ADDON_SAMPLES)}, got "
                              f"{self.addon_samples!r}")

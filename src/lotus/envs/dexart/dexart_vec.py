@@ -46,6 +46,7 @@ METADATA: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 20}
 FRAME_SKIP = 5
 EPISODE_LENGTH = 250
 OBS_SIZE = 47
+ELAPSED = 39  # the observation's elapsed fraction of the episode
 INIT_JITTER = 0.02
 _ARM = len(HAND_PARTS)  # the geom_part value of the forearm and wrist
 _SITE = int(mujoco.mjtObj.mjOBJ_SITE)
@@ -113,7 +114,13 @@ class DexArtVec:
         self._ctrl_mean = (high + low) / 2
         self._ctrl_half = (high - low) / 2
         self._start_qpos = _rest_pose(model, self._ctrl_mean)
-        self.single_observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float32)
+        # Finite only where the value is bounded: the elapsed fraction in [0, 1]. Joint
+        # positions and the part's progress can pass their ranges (MuJoCo's limits are soft),
+        # and velocities and positions have no bound to give.
+        low, high = np.full(OBS_SIZE, -np.inf), np.full(OBS_SIZE, np.inf)
+        low[ELAPSED], high[ELAPSED] = 0.0, 1.0
+        self.single_observation_space = spaces.Box(low.astype(np.float32),
+                                                   high.astype(np.float32), dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, (model.nu,), dtype=np.float32)
 
         n = num_envs
@@ -182,8 +189,7 @@ class DexArtVec:
             mujoco.mj_step(m, d, FRAME_SKIP)
         self.steps += 1
         self._measure()
-        reward = lab.dense_reward(self.distance, self.touching, self.progress,
-                                  self.arm_contact, self.speed_sq)
+        reward = self._dense_reward()
         if self.dense_weight != 1.0:
             reward = (reward * self.dense_weight).astype(np.float32)
         truncated = self.steps >= self.episode_length
@@ -318,7 +324,7 @@ class DexArtVec:
             obs[30:33] = velocity[3:]
             obs[33:36] = velocity[:3]
             obs[36:39] = palm
-            obs[39] = self.steps[i] / self.episode_length
+            obs[ELAPSED] = self.steps[i] / self.episode_length
             obs[40:43] = handle
             obs[43:46] = handle - palm
             obs[46] = progress
@@ -328,8 +334,47 @@ class DexArtVec:
             self.arm_contact[i] = arm
             self.speed_sq[i] = float(speeds @ speeds)
         sel = slice(None) if index is None else index
-        labels[sel] = lab.label_ids(self.distance[sel], self.touching[sel], self.progress[sel])
+        labels[sel] = self._label_ids(self.distance[sel], self.touching[sel],
+                                      self.progress[sel])
         self.labels = labels
+
+    # What the multi-task world (DexArtMultiVec) labels and pays instead.
+    _label_ids = staticmethod(lab.label_ids)
+
+    def _dense_reward(self) -> np.ndarray:
+        """R̃ of the step just measured, before its weight."""
+        return lab.dense_reward(self.distance, self.touching, self.progress, self.arm_contact,
+                                self.speed_sq)
+
+
+class DexArtMultiVec(DexArtVec):
+    """The world of the multi-task envs (``lotus/<Category>-Multi-v0``, docs/dexart.md): a
+    :class:`DexArtVec` that labels ``hand_away`` too (:func:`lab.multi_propositions`, 12 label
+    ids, :func:`lab.multi_label_sets`) and pays :func:`lab.multi_reward` (the reaching term
+    until the episode's first approach, and the penalties) instead of the staged R̃; no
+    early-success bonus. Arguments as :class:`DexArtVec`'s, without ``success_bonus``.
+    """
+
+    _label_ids = staticmethod(lab.multi_label_ids)
+
+    def __init__(self, num_envs: int, render_mode: str | None = None, **options: Any) -> None:
+        if "success_bonus" in options:
+            raise TypeError("DexArtMultiVec has no early-success bonus (its dense reward's best "
+                            "step is 0); drop success_bonus")
+        super().__init__(num_envs, render_mode, success_bonus=False, **options)
+        self.propositions = lab.multi_propositions(self.category)
+        self.label_sets = lab.multi_label_sets(self.category)
+        self.reached = np.zeros(num_envs, dtype=bool)  # approached at some step this episode
+
+    def reset_envs(self, index: np.ndarray | Sequence[int],
+                   seeds: Sequence[int | None] | None = None) -> None:
+        super().reset_envs(index, seeds)
+        # As the TL-MDP ignores the start state's label, only steps count as approaching.
+        self.reached[np.asarray(index, dtype=np.int64)] = False
+
+    def _dense_reward(self) -> np.ndarray:
+        self.reached |= self.distance <= lab.APPROACH_DISTANCE
+        return lab.multi_reward(self.distance, self.reached, self.arm_contact, self.speed_sq)
 
 
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION

@@ -2,10 +2,11 @@
 trusting a result (``lotus plot RUN``); or several runs side by side, one panel per column
 (``lotus plot RUN RUN ... --columns success_rate,psi_norm``).
 
-Four panels against frames: the episode statistics (success rate, return), every loss column,
-every gradient norm (log scale), and the learned scales (the action entropy, SAC's temperature α,
-LOTUS's ϱ and ‖ψ̂‖). Columns a run does not log are left out, so the same figure serves PPO, SAC
-and every encoder.
+Panels against frames: the episode statistics (success rate, return), every loss column, SAC's
+Q values, every gradient norm (log scale), and the learned scales (the action entropy, SAC's
+temperature α, the hierarchical head's task entropy, α_c and largest primitive probability,
+LOTUS's ϱ and ‖ψ̂‖, PPO's reward divisor under ``ppo.norm_reward``). Columns a run does not log
+are left out, so the same figure serves PPO, SAC and every encoder.
 """
 
 from __future__ import annotations
@@ -18,8 +19,13 @@ from lotus.experiments.logger import read_csv
 PANELS = (
     ("episodes", lambda c: c in ("success_rate", "return", "discounted_return"), False),
     ("losses", lambda c: c == "loss" or c.endswith("_loss") or c.startswith("rep_"), False),
+    # SAC's critics (absent for PPO): a runaway shows here first.
+    ("Q values", lambda c: c in ("q1", "q2"), False),
     ("gradient norms", lambda c: "grad_norm" in c, True),
-    ("learned scales", lambda c: c in ("entropy", "alpha", "psi_norm")
+    # The hierarchical SAC head's task entropy, temperature and its policy's largest
+    # primitive probability (a collapse onto one primitive reads 1) join SAC's α and entropy.
+    ("learned scales", lambda c: c in ("entropy", "alpha", "psi_norm", "task_entropy",
+                                       "task_alpha", "primitive_max_prob", "reward_scale_std")
      or c.startswith("task_std_"), False),
 )
 
@@ -34,6 +40,16 @@ def panels_of(rows: list[dict[str, float]]) -> list[tuple[str, list[str], bool]]
         if chosen:
             panels.append((title, chosen, log))
     return panels
+
+
+def series(rows: list[dict[str, float]], xs: list[float],
+           column: str) -> tuple[list[float], list[float]]:
+    """``column`` against ``xs`` (one per row) at the rows that have a value: an empty cell (an
+    update that finished no episode, a loss before learning starts) is skipped, so the line
+    joins the logged points instead of breaking at every such row."""
+    kept = [(at, r[column]) for at, r in zip(xs, rows, strict=True)
+            if column in r and math.isfinite(r[column])]
+    return [at for at, _ in kept], [v for _, v in kept]
 
 
 def run_rows(run_dir: str | Path) -> list[dict[str, float]]:
@@ -71,7 +87,7 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
                              squeeze=False)
     for ax, (title, chosen, log) in zip(axes[:, 0], panels, strict=True):
         for column in chosen:
-            ax.plot(frames, [r[column] for r in rows], label=column, linewidth=1.2)
+            ax.plot(*series(rows, frames, column), label=column, linewidth=1.2)
         if log:
             ax.set_yscale("log")
         ax.set_title(title, fontsize=10, loc="left")
@@ -145,11 +161,10 @@ def plot_runs(run_dirs: list[str | Path], columns: list[str], out: str | Path,
     for ax, column in zip(axes[:, 0], columns, strict=True):
         values = []
         for rows, label in zip(data, labels, strict=True):
-            points = [(at, r[column]) for at, r in zip(x_values(rows, x), rows, strict=True)
-                      if column in r and math.isfinite(r[column])]
-            if points:
-                ax.plot(*zip(*points, strict=True), label=label, linewidth=1.2)
-                values += [v for _, v in points]
+            xs, ys = series(rows, x_values(rows, x), column)
+            if ys:
+                ax.plot(xs, ys, label=label, linewidth=1.2)
+                values += ys
         scale = comparison_scale(column, values)
         if scale == "symlog":
             ax.set_yscale("symlog", linthresh=1.0)
