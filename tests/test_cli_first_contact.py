@@ -286,3 +286,16 @@ def test_the_propositions_found_without_building_are_the_envs(env: str, options:
         assert env_propositions(cfg) == tuple(built.propositions)
     finally:
         built.close()
+
+
+def test_every_envs_own_preset_passes_the_checks() -> None:
+    """No false refusal: each env's published settings (its preset task or sampler), under PPO,
+    and under SAC where the actions are continuous."""
+    from lotus.experiments.config import resolve
+    from lotus.experiments.preflight import DISCRETE_ENVS, ENV_NAMES, preflight
+
+    for env in ENV_NAMES:
+        preflight(resolve(overrides=[f"env.name={env}"]))
+        if env not in DISCRETE_ENVS:
+            preflight(resolve(overrides=[f"env.name={env}", "algo.name=sac"]))
+    preflight(resolve(overrides=["env.name=zones", "env.tasks=Eventually_1_2_1_2"]))
