@@ -299,3 +299,29 @@ def test_every_envs_own_preset_passes_the_checks() -> None:
         if env not in DISCRETE_ENVS:
             preflight(resolve(overrides=[f"env.name={env}", "algo.name=sac"]))
     preflight(resolve(overrides=["env.name=zones", "env.tasks=Eventually_1_2_1_2"]))
+
+
+def test_a_second_ctrl_c_stops_at_once_in_one_line(tmp_path: Path) -> None:
+    """Two SIGINTs within one long update (ZoneEnv, 16,384 frames): no waiting for it to end."""
+    train = ["--env", "zones", "--encoder", "none", "--frames", "1e9", "--out", "run",
+             "env.num_envs=2", "ppo.num_steps=8192", "ppo.batch_size=64",
+             "log.tensorboard=false", "--no-progress", "--threads", "1"]
+    process = subprocess.Popen([*LOTUS, "train", *train], cwd=tmp_path, env=_env(),
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + TIMEOUT
+        while len(_progress(tmp_path / "run")) < 1:  # the second update is under way
+            assert process.poll() is None, process.communicate()
+            assert time.monotonic() < deadline, "no progress rows"
+            time.sleep(0.1)
+        process.send_signal(signal.SIGINT)
+        time.sleep(0.2)
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=TIMEOUT)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    assert stderr.splitlines()[-1].startswith("lotus: interrupted at once")
+    assert len(stderr.splitlines()) == 2  # the rounded budget, then that line

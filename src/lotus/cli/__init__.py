@@ -80,7 +80,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         # `lotus train` checkpoints on the first Ctrl-C itself; this is a second one, or one
         # outside training: what was written before stays.
-        print("lotus: interrupted", file=sys.stderr)
+        print("lotus: interrupted at once; what was written before stays (the last checkpoint, "
+              "if any)", file=sys.stderr)
         return 130
     except (ValueError, KeyError, FileNotFoundError, UserError, MissingExtra) as error:
         if os.environ.get("LOTUS_DEBUG"):  # developers want the traceback
