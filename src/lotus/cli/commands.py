@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import shlex
+import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 TRAIN_EPILOG = """\
 extra arguments are config overrides, key=value with dotted keys, e.g.
@@ -42,9 +46,12 @@ def _train_parser() -> argparse.ArgumentParser:
 
 
 def train_main(argv: Sequence[str]) -> int:
-    from lotus.experiments.config import resolve
+    # Torch-free: the config, the env name, the task's form and the extra the env needs are
+    # checked before torch, MuJoCo or robosuite load, so a mistake is one line in well under a
+    # second (docs/benchmarks.md).
+    from lotus.experiments.config import frame_budget, resolve
     from lotus.experiments.json_out import dumps
-    from lotus.experiments.train import train
+    from lotus.experiments.preflight import preflight
 
     # Intermixed: overrides may come before, between or after the flags.
     args = _train_parser().parse_intermixed_args(list(argv))
@@ -53,12 +60,48 @@ def train_main(argv: Sequence[str]) -> int:
              "device": args.device, "threads": args.threads}
     if args.no_progress:
         flags["log.progress"] = False
-    cfg = resolve(args.config, args.overrides, **flags)
-    run = train(cfg, resume=args.resume)
+    cfg = preflight(resolve(args.config, args.overrides, **flags))
+    run_dir = cfg.run_dir()
+
+    from lotus.experiments.train import TrainingInterrupted, train
+
+    def note(line: str) -> None:  # the rounded budget, a --resume that finds no checkpoint
+        print(f"lotus: {line}", file=sys.stderr, flush=True)
+
+    try:
+        run = train(cfg, resume=args.resume, announce=note)
+    except TrainingInterrupted as stop:
+        resume = ["lotus", "train", *argv] + ([] if args.resume else ["--resume"])
+        if args.out is None:  # name the folder, which the same flags would derive anyway
+            resume += ["--out", str(run_dir)]
+        write_run_record(run_dir, {"status": "interrupted", "requested_frames": cfg.frames,
+                                   "frame_budget": frame_budget(cfg), "frames": stop.frames,
+                                   "updates": stop.updates})
+        print(f"lotus: interrupted at {stop.frames} frames; resume with: {shlex.join(resume)}",
+              file=sys.stderr)
+        return stop.exit_code
     summary = {"run_dir": str(run.run_dir), "frames": run.frames, "updates": run.updates,
                **_last_values(run.history, ("return", "success_rate", "fps"))}
+    # The budget asked for and the one trained (whole iterations), beside the config.
+    write_run_record(run.run_dir, {"status": "done", "requested_frames": run.requested_frames,
+                                   "frame_budget": frame_budget(run.config), "frames": run.frames,
+                                   "updates": run.updates})
     print(dumps(summary))  # no finished episode: "return": null, not NaN
     return 0
+
+
+def write_run_record(run_dir: Path, fields: dict[str, Any]) -> None:
+    """Merge ``fields`` into ``<run_dir>/run.json`` (written atomically; the keys another writer
+    put there stay)."""
+    from lotus.experiments.checkpoint import atomic_write_bytes
+
+    path = run_dir / "run.json"
+    try:
+        record = json.loads(path.read_text()) if path.exists() else {}
+    except json.JSONDecodeError:
+        record = {}
+    record = {**(record if isinstance(record, dict) else {}), **fields}
+    atomic_write_bytes(path, (json.dumps(record, indent=2) + "\n").encode())
 
 
 def _last_values(history: list[dict[str, float]], keys: Sequence[str]) -> dict[str, float]:
@@ -85,7 +128,8 @@ def _eval_parser() -> argparse.ArgumentParser:
     p.add_argument("--sample-at-eval", action="store_true",
                    help="LOTUS variants: sample the task representation (default: its mean)")
     p.add_argument("--json", dest="json_path", default=None,
-                   help="where to write the result (default <run_dir>/eval-<tasks>-s<seed>.json)")
+                   help="where to write the result (default <run_dir>/eval-<tasks' start>-<hash>-"
+                   "s<seed>.json; the tasks are inside)")
     p.add_argument("--keep-episodes", action="store_true",
                    help="also write every episode (env, episode, task, return ...): what "
                    "`lotus report` pairs for significance tests")
@@ -93,15 +137,15 @@ def _eval_parser() -> argparse.ArgumentParser:
                    help="environment option over the training ones, e.g. timeout=500 for the "
                    "long tasks (Long_25_35); repeatable")
     p.add_argument("--record", default=None, metavar="OUT.gif",
-                   help="also write a few rendered episodes with the task as it progresses "
+                   help="also write the first scored episodes (env 0, 1 ... of the evaluation), "
+                   "the task as it progresses in each frame, subsampled to <= 2 MB "
                    "(MuJoCo envs without offscreen GL: a plot of joint angles and positions)")
-    p.add_argument("--record-episodes", type=int, default=3)
+    p.add_argument("--record-episodes", type=int, default=3,
+                   help="episodes to record (default 3; at most one per env)")
     return p
 
 
 def eval_main(argv: Sequence[str]) -> int:
-    import torch
-
     from lotus.api import load
     from lotus.experiments.config import _parse_scalar
     from lotus.experiments.factories import configure_torch
@@ -124,27 +168,42 @@ def eval_main(argv: Sequence[str]) -> int:
         if not sep or not key.strip():
             raise ValueError(f"--env-option {item!r}: expected KEY=VALUE")
         env_options[key.strip()] = _parse_scalar(value.strip())
+    recorder = None
+    if args.record:
+        from lotus.experiments.record import EpisodeRecorder, write_episodes
+
+        # The GIF's episodes are the evaluation's own (the first episode of envs 0..k-1).
+        recorder = EpisodeRecorder(args.record_episodes)
     result = trained.evaluate(tasks=args.tasks, episodes=args.episodes, seed=args.seed,
                               num_envs=args.num_envs, deterministic=args.deterministic,
-                              keep_episodes=args.keep_episodes, env_options=env_options)
+                              keep_episodes=args.keep_episodes, env_options=env_options,
+                              recorder=recorder)
     result["run_dir"] = str(args.run_dir)
     result["encoder"] = trained.config.encoder.name
     result["software"] = software(trained.config.device)
-    tasks = "".join(c if c.isalnum() or c in "_-" else "_" for c in result["tasks"])[:40]
-    path = Path(args.json_path or Path(args.run_dir) / f"eval-{tasks}-s{args.seed}.json")
+    path = Path(args.json_path or Path(args.run_dir) / default_eval_name(result["tasks"],
+                                                                        args.seed))
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(dumps(result, indent=2) + "\n")
-    if args.record:
-        from lotus.experiments.record import record
-
-        with torch.inference_mode():
-            record(trained.agent, trained.config, args.record, tasks=args.tasks,
-                   episodes=args.record_episodes, seed=args.seed,
-                   deterministic=args.deterministic)
-        result["record"] = args.record
+    if recorder is not None:
+        recording = write_episodes(recorder, trained.config, args.record)
+        result["record"] = recording.summary()
+        print(f"lotus: {recording.line()}", file=sys.stderr)
     result["json"] = str(path)
     print(dumps({k: v for k, v in result.items() if k != "records"}, indent=2))
     return 0
+
+
+def default_eval_name(tasks: str, seed: int) -> str:
+    """``eval-<prefix>-<hash>-s<seed>.json``: a readable start of the tasks (a sampler name whole,
+    up to 24 characters) and 8 hex digits of their hash, so two long formulas that start alike
+    get two files; the tasks themselves are in the file (``"tasks"``)."""
+    import hashlib
+
+    prefix = "".join(c if c.isalnum() or c in "_-" else "_" for c in tasks)
+    prefix = "_".join(part for part in prefix.split("_") if part)[:24].strip("_-") or "task"
+    digest = hashlib.sha1(tasks.encode()).hexdigest()[:8]
+    return f"eval-{prefix}-{digest}-s{seed}.json"
 
 
 def _sweep_parser() -> argparse.ArgumentParser:
