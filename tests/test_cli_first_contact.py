@@ -179,6 +179,9 @@ def test_the_rounded_budget_is_said_and_recorded(tmp_path: Path) -> None:
     assert record["requested_frames"] == 100
     assert record["frame_budget"] == record["frames"] == 128
     assert json.loads(done.stdout)["frames"] == 128
+    # What it ran on (issue 38): the versions, and the thread count the run trained with.
+    assert record["software"]["packages"]["torch"].startswith("2.13.0")
+    assert record["software"]["torch_threads"] == 1
 
 
 # --------------------------------------------------------------------------- interruption

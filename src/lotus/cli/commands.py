@@ -63,6 +63,7 @@ def train_main(argv: Sequence[str]) -> int:
     cfg = preflight(resolve(args.config, args.overrides, **flags))
     run_dir = cfg.run_dir()
 
+    from lotus.experiments.provenance import software
     from lotus.experiments.train import TrainingInterrupted, train
 
     def note(line: str) -> None:  # the rounded budget, a --resume that finds no checkpoint
@@ -76,7 +77,7 @@ def train_main(argv: Sequence[str]) -> int:
             resume += ["--out", str(run_dir)]
         write_run_record(run_dir, {"status": "interrupted", "requested_frames": cfg.frames,
                                    "frame_budget": frame_budget(cfg), "frames": stop.frames,
-                                   "updates": stop.updates})
+                                   "updates": stop.updates, "software": software(cfg.device)})
         print(f"lotus: interrupted at {stop.frames} frames; resume with: {shlex.join(resume)}",
               file=sys.stderr)
         return stop.exit_code
@@ -85,7 +86,9 @@ def train_main(argv: Sequence[str]) -> int:
     # The budget asked for and the one trained (whole iterations), beside the config.
     write_run_record(run.run_dir, {"status": "done", "requested_frames": run.requested_frames,
                                    "frame_budget": frame_budget(run.config), "frames": run.frames,
-                                   "updates": run.updates})
+                                   "updates": run.updates,
+                                   # what it ran on (issue 38), threads as training set them
+                                   "software": software(run.config.device)})
     print(dumps(summary))  # no finished episode: "return": null, not NaN
     return 0
 
