@@ -1,0 +1,18 @@
+name: dexart-norm-screen-faucet
+env: faucet
+encoders:
+- none
+seeds:
+- 1
+frames: 400000
+base:
+  log:
+    tensorboard: false
+  checkpoint_every: 20
+  threads: 1
+eval:
+  episodes: 100
+  seed: 0
+  splits:
+  - seen
+  - unseen
