@@ -2,7 +2,7 @@
 # frames, beside No LTL's normalisation screen (dexart-norm-screen-toilet.yaml); evaluated on the
 # seen objects, the harder unseen ones and the scale-only unseen ones.
 #   WORKERS=1 bash scripts/frozen_sweep.sh configs/sweeps/dexart-norm-methods-toilet.yaml \
-#       results/dexart/norm-screen/toilet COMMIT
+#       results/dexart/norm-screen-methods/toilet COMMIT
 name: dexart-norm-methods-toilet
 env: toilet
 encoders: [rgtn, lotus]

@@ -2,7 +2,7 @@
 # frames, beside No LTL's normalisation screen (dexart-norm-screen-trashcan.yaml); evaluated on the
 # seen objects, the harder unseen ones and the scale-only unseen ones.
 #   WORKERS=1 bash scripts/frozen_sweep.sh configs/sweeps/dexart-norm-methods-trashcan.yaml \
-#       results/dexart/norm-screen/trashcan COMMIT
+#       results/dexart/norm-screen-methods/trashcan COMMIT
 name: dexart-norm-methods-trashcan
 env: trashcan
 encoders: [rgtn, lotus]
