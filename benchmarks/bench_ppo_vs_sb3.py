@@ -27,7 +27,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from sb3_compare import Progress, evaluate_ours, evaluate_sb3, main, sb3_episode_callback
+from sb3_compare import Progress, evaluate_sb3, main, sb3_episode_callback, train_ours
 
 GAMMA = 0.99
 SETTINGS = {"n_steps": 2048, "batch_size": 64, "n_epochs": 10, "learning_rate": 3e-4,
@@ -59,18 +59,8 @@ def run_ours(env_id: str, seed: int, steps: int, eval_episodes: int) -> dict[str
                     timeout_as_terminal=False, norm_obs=True, norm_reward=True)
     ppo = PPO(agent, env, cfg, seed=seed)
     ppo.reset(seed=seed)
-    progress = Progress("ours", seed, steps)
-    diagnostics: list[dict[str, float]] = []
-    while ppo.global_step < steps:
-        episodes, stats = ppo.iterate()
-        for e in episodes:
-            progress.episode(ppo.global_step, float(e.ret))
-        diagnostics.append({"frames": ppo.global_step, **{k: float(v) for k, v in stats.items()}})
-    seconds = progress.seconds
-    returns = evaluate_ours(agent, make_task_env(lambda: gym.make(env_id), num_envs=1),
-                            eval_episodes, 10_000 + seed)
-    return {"curve": progress.curve, "diagnostics": diagnostics, "seconds": seconds,
-            "frames": ppo.global_step, "eval_returns": returns}
+    return train_ours(ppo, agent, lambda: make_task_env(lambda: gym.make(env_id), num_envs=1),
+                      seed, steps, eval_episodes)
 
 
 def run_sb3(env_id: str, seed: int, steps: int, eval_episodes: int) -> dict[str, Any]:

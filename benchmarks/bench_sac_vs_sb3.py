@@ -18,7 +18,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from sb3_compare import Progress, evaluate_ours, evaluate_sb3, main, sb3_episode_callback
+from sb3_compare import Progress, evaluate_sb3, main, sb3_episode_callback, train_ours
 
 LEARNING_STARTS = 1_000
 SETTINGS = {"learning_rate": 3e-4, "batch_size": 256, "buffer_size": 1_000_000, "tau": 0.005,
@@ -44,18 +44,8 @@ def run_ours(env_id: str, seed: int, steps: int, eval_episodes: int) -> dict[str
                     utd_ratio=1.0)
     sac = SAC(agent, env, cfg, seed=seed)
     sac.reset(seed=seed)
-    progress = Progress("ours", seed, steps)
-    diagnostics: list[dict[str, float]] = []
-    while sac.global_step < steps:
-        episodes, stats = sac.iterate()
-        for e in episodes:
-            progress.episode(sac.global_step, float(e.ret))
-        diagnostics.append({"frames": sac.global_step, **{k: float(v) for k, v in stats.items()}})
-    seconds = progress.seconds
-    returns = evaluate_ours(agent, make_task_env(lambda: gym.make(env_id), num_envs=1),
-                            eval_episodes, 10_000 + seed)
-    return {"curve": progress.curve, "diagnostics": diagnostics, "seconds": seconds,
-            "frames": sac.global_step, "eval_returns": returns}
+    return train_ours(sac, agent, lambda: make_task_env(lambda: gym.make(env_id), num_envs=1),
+                      seed, steps, eval_episodes)
 
 
 def run_sb3(env_id: str, seed: int, steps: int, eval_episodes: int) -> dict[str, Any]:

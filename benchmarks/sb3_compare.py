@@ -39,6 +39,25 @@ class Progress:
         return time.perf_counter() - self.start
 
 
+def train_ours(algo: Any, agent: Any, make_env: Callable[[], Any], impl_seed: int, steps: int,
+               eval_episodes: int) -> dict[str, Any]:
+    """Run a lotus algorithm (PPO or SAC, already reset) for ``steps`` frames, then evaluate its
+    agent on a fresh env: the curve, every iteration's statistics, the time, the frames and the
+    evaluation returns."""
+    progress = Progress("ours", impl_seed, steps)
+    diagnostics: list[dict[str, float]] = []
+    while algo.global_step < steps:
+        episodes, stats = algo.iterate()
+        for e in episodes:
+            progress.episode(algo.global_step, float(e.ret))
+        diagnostics.append({"frames": algo.global_step,
+                            **{k: float(v) for k, v in stats.items()}})
+    seconds = progress.seconds
+    returns = evaluate_ours(agent, make_env(), eval_episodes, 10_000 + impl_seed)
+    return {"curve": progress.curve, "diagnostics": diagnostics, "seconds": seconds,
+            "frames": algo.global_step, "eval_returns": returns}
+
+
 def evaluate_ours(agent: Any, env: Any, episodes: int, seed: int) -> list[float]:
     """Undiscounted returns of ``episodes`` deterministic episodes of a lotus agent on a
     one-env task env (its normalisation statistics, if any, frozen)."""
