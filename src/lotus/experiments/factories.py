@@ -20,6 +20,7 @@ import numpy as np
 import torch
 
 from lotus.experiments.config import Config, ConfigError, resolve_variant
+from lotus.experiments.preflight import is_own_env
 from lotus.representation.addon import LotusAddon
 from lotus.rl.agent import Agent
 from lotus.rl.algorithm import Algorithm
@@ -108,13 +109,6 @@ def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,
     if seed is not None:
         env.reset(seed=seed)
     return env
-
-
-def is_own_env(name: str) -> bool:
-    """``module:factory``, or a Gymnasium id that is not one of lotus's own."""
-    import gymnasium as gym
-
-    return ":" in name or (name in gym.registry and not name.startswith("lotus/"))
 
 
 def own_env(name: str, num_envs: int, tasks: str | None, options: dict[str, Any]):

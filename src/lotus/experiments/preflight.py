@@ -28,8 +28,8 @@ DISCRETE_ENVS = ("letterworld", "bootcamp")
 
 def is_own_env(name: str) -> bool:
     """``module:factory``, or a Gymnasium id that is not one of lotus's own (your own env,
-    ``lotus.experiments.factories.own_env``): imported only when the env is built. The same test
-    as ``factories.is_own_env``, here because that module imports torch."""
+    ``lotus.experiments.factories.own_env``): imported only when the env is built. Here, not in
+    ``factories``, so that checking it imports no torch; ``factories.make_env`` uses it too."""
     import gymnasium as gym
 
     return ":" in name or (name in gym.registry and not name.startswith("lotus/"))
