@@ -1,0 +1,20 @@
+name: dexart-norm-methods-trashcan
+env: trashcan
+encoders:
+- rgtn
+- lotus
+seeds:
+- 1
+frames: 400000
+base:
+  log:
+    tensorboard: false
+  checkpoint_every: 20
+  threads: 1
+eval:
+  episodes: 100
+  seed: 0
+  splits:
+  - seen
+  - unseen
+  - unseen_scale
