@@ -266,14 +266,22 @@ def make_sac(env, encoder, obs_net: str, cfg: SACConfig, seed: int) -> SAC:
 
 class Bandit:
     """A batched one-step continuous task: observe x ~ U(−0.5, 0.5), act a ∈ [−1, 1], reward
-    −4 (a − x)², the episode ends (terminated) after the action."""
+    −4 (a − x)², the episode ends (terminated) after the action. Subclasses change the action
+    size, the payoff and what counts as a success."""
+
+    action_dim = 1
+    success_above = -0.01
 
     def __init__(self, num_envs: int = 4) -> None:
         self.num_envs = num_envs
         self.single_observation_space = gym.spaces.Dict(
             {"obs": gym.spaces.Box(-1, 1, (1,), np.float32), "task": gym.spaces.Discrete(2**30)})
-        self.single_action_space = gym.spaces.Box(-1, 1, (1,), np.float32)
+        self.single_action_space = gym.spaces.Box(-1, 1, (self.action_dim,), np.float32)
         self.formula = parse("F a")  # the observations name it by id: the env holds it
+
+    def payoff(self, actions: np.ndarray) -> np.ndarray:
+        assert np.all(np.abs(actions) <= 1)
+        return (-4 * (actions[:, 0] - self.x) ** 2).astype(np.float32)
 
     def _obs(self) -> dict[str, np.ndarray]:
         return {"obs": self.x[:, None].astype(np.float32),
@@ -285,13 +293,12 @@ class Bandit:
         return self._obs(), {}
 
     def step(self, actions):
-        assert np.all(np.abs(actions) <= 1)
-        reward = (-4 * (actions[:, 0] - self.x) ** 2).astype(np.float32)
+        reward = self.payoff(actions)
         final = self._obs()
         self.x = self.rng.uniform(-0.5, 0.5, self.num_envs)
         done = np.ones(self.num_envs, dtype=bool)
         info = {"episode_return": reward.copy(), "episode_length": np.ones(self.num_envs, int),
-                "success": reward > -0.01, "final_obs": final}
+                "success": reward > self.success_above, "final_obs": final}
         return self._obs(), reward, done, np.zeros(self.num_envs, dtype=bool), info
 
 

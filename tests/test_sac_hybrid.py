@@ -8,13 +8,11 @@ from __future__ import annotations
 import io
 import math
 
-import gymnasium as gym
 import numpy as np
 import pytest
 import torch
 
 from lotus import encoders
-from lotus.ltl import parse
 from lotus.ltl.vocabulary import Vocabulary
 from lotus.rl.sac import SAC, SACAgent, SACConfig
 from lotus.rl.sac_hybrid import (
@@ -23,6 +21,7 @@ from lotus.rl.sac_hybrid import (
     masked_tanh_gaussian_log_prob,
     soft_state_value,
 )
+from test_sac import Bandit
 
 # --------------------------------------------------------------------------- the maths
 
@@ -91,37 +90,21 @@ def test_actions_select_the_sampled_primitive_with_its_own_parameters_only():
 # --------------------------------------------------------------------------- a hybrid bandit
 
 
-class HybridBandit:
+class HybridBandit(Bandit):
     """A batched one-step hybrid task: observe x ~ U(−0.5, 0.5); primitive ``aim`` pays
     1 − 8 |a − x| for its one parameter a, ``safe`` pays 0.3 and has none, ``bad`` pays −1. A
     random ``aim`` pays ~−3 on average, so ``safe`` is the greedy first answer, ``aim`` with
     a ≈ x the optimum (MAPLE's situation: the primitive that solves the task is at first the
     worst to try)."""
 
+    action_dim = SPEC.action_dim
+    success_above = 0.5
+
     def __init__(self, num_envs: int = 8) -> None:
-        self.num_envs = num_envs
-        self.single_observation_space = gym.spaces.Dict(
-            {"obs": gym.spaces.Box(-1, 1, (1,), np.float32), "task": gym.spaces.Discrete(2**30)})
-        self.single_action_space = gym.spaces.Box(-1, 1, (SPEC.action_dim,), np.float32)
-        self.formula = parse("F a")
+        super().__init__(num_envs)
 
-    def _obs(self) -> dict[str, np.ndarray]:
-        return {"obs": self.x[:, None].astype(np.float32),
-                "task": np.full(self.num_envs, self.formula.id, dtype=np.int64)}
-
-    def reset(self, seed=None):
-        self.rng = np.random.default_rng(seed)
-        self.x = self.rng.uniform(-0.5, 0.5, self.num_envs)
-        return self._obs(), {}
-
-    def step(self, actions):
-        reward = payoff(actions, self.x)
-        final = self._obs()
-        self.x = self.rng.uniform(-0.5, 0.5, self.num_envs)
-        done = np.ones(self.num_envs, dtype=bool)
-        info = {"episode_return": reward.copy(), "episode_length": np.ones(self.num_envs, int),
-                "success": reward > 0.5, "final_obs": final}
-        return self._obs(), reward, done, np.zeros(self.num_envs, dtype=bool), info
+    def payoff(self, actions: np.ndarray) -> np.ndarray:
+        return payoff(actions, self.x)
 
 
 def payoff(actions: np.ndarray, x: np.ndarray) -> np.ndarray:
