@@ -73,8 +73,13 @@ BAD_INPUTS = {
     "negative frames": (["--frames", "-64"], "expected a positive integer, got -64"),
     "unknown proposition": (["--tasks", "F zz"], "uses ['zz']"),
     "unknown proposition, zones": (["--env", "zones", "--tasks", "F a"], "uses ['a']"),
-    # Needs the env built (the option goes to its constructor): after torch, still one line.
-    "unknown env option": (["env.options.bogus=1"], "config key 'env.options'"),
+    # Read from the factory's and the world's signatures (lotus.envs.options), before torch.
+    "unknown env option": (["env.options.bogus=1"],
+                           "env 'letterworld' takes no option 'bogus' (its options: agent_centric"),
+    "unknown env option, toilet": (["--env", "toilet", "env.options.dense_rewrd=2"],
+                                   "env 'toilet' takes no option 'dense_rewrd'"),
+    "unknown env option, zones": (["--env", "zones", "env.options.colour=1"],
+                                  "env 'zones' takes no option 'colour'"),
 }
 
 
@@ -101,8 +106,8 @@ def test_out_naming_an_existing_file_is_one_line(out: str, tmp_path: Path) -> No
 
 
 def test_one_line_errors_come_before_torch_loads(tmp_path: Path) -> None:
-    """The config, the env name, the task's form and the algorithm are checked before torch,
-    MuJoCo or robosuite are imported (that is what makes these errors fast)."""
+    """The config, the env name, the task's form, the algorithm and the env options' names are
+    checked before torch or robosuite are imported (that is what makes these errors fast)."""
     code = textwrap.dedent("""
         import sys
         from lotus.cli import main
@@ -110,11 +115,17 @@ def test_one_line_errors_come_before_torch_loads(tmp_path: Path) -> None:
                  ["ppo.gama=1"], ["--algo", "sac"], ["--env", "zones", "--tasks", "Foo_1_2"],
                  ["--env", "zones", "--frames", "0"], ["--env", "zones", "--tasks", "F a"],
                  ["--env", "faucet", "--tasks", "F lid_opened"], ["--tasks", "F zz"],
-                 ["--env", "stack", "--tasks", "F zz"], ["--out", "notes.txt"]]
+                 ["--env", "stack", "--tasks", "F zz"], ["--out", "notes.txt"],
+                 ["env.options.bogus=1"], ["--env", "zones", "env.options.bogus=1"],
+                 ["--env", "toilet_multi", "env.options.bogus=1"],
+                 ["--env", "stack", "env.options.action_space=primitives",
+                  "env.options.episode_lenght=3"]]
         open("notes.txt", "w").write("mine")
         for args in cases:
             assert main(["train", "--out", "run", *args]) == 2, args
-        heavy = sorted(m for m in ("torch", "mujoco", "robosuite") if m in sys.modules)
+        # MuJoCo may load (the DexArt and ZoneEnv worlds' signatures are read from their
+        # modules, which import it quickly); torch and robosuite may not.
+        heavy = sorted(m for m in ("torch", "robosuite") if m in sys.modules)
         print("loaded:", heavy)
     """)
     done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=_env(),

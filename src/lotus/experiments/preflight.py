@@ -1,18 +1,20 @@
 """What can be checked about a run before anything heavy loads: the env name, the task's form,
 the propositions it may use, the algorithm against the env's actions, the extra the env needs,
-the run folder's path.
+the env options' names, the run folder's path.
 
 ``lotus train`` runs :func:`preflight` right after reading its config, before importing torch,
 MuJoCo or robosuite, so these mistakes are one line in well under a second (a config's own keys
 and types are checked by ``lotus.experiments.config.validate`` when it is read). The env's
 propositions are found as its world finds them, without MuJoCo (``env_propositions``); what
-needs the environment built (an env option it does not take, a Gymnasium id's propositions) is
-checked when it is built, which ``train`` does before it creates the run folder.
+needs the environment built (an option's value, a Gymnasium id's propositions) is checked when
+it is built, which ``train`` does before it creates the run folder.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from lotus.experiments.config import Config, ConfigError
 from lotus.extras import ROBOSUITE_ENVS, check_extra
@@ -87,6 +89,67 @@ def env_propositions(cfg: Config) -> tuple[str, ...] | None:
     return None
 
 
+def _option_chain(name: str, options: dict[str, Any]) -> tuple[Callable[..., Any], ...] | None:
+    """The callables env ``name``'s options pass through (``lotus.envs.options``), imported
+    without torch (the MuJoCo worlds import MuJoCo, which is quick); ``None`` for an env whose
+    options only its build can check (your own, a Gymnasium id)."""
+    if name == "letterworld":
+        from lotus.envs.letterworld_vec import LetterWorldVec
+        from lotus.envs.registration import make_letterworld_task_vec
+
+        return make_letterworld_task_vec, LetterWorldVec
+    if name == "bootcamp":
+        from lotus.envs.bootcamp import LTLBootcampVec
+        from lotus.envs.registration import make_bootcamp_vec
+
+        return make_bootcamp_vec, LTLBootcampVec
+    if name == "zones":
+        from lotus.envs.zones.config import ZoneConfig
+        from lotus.envs.zones.registration import make_zone_task_vec
+        from lotus.envs.zones.zone_vec import ZoneVec
+
+        return make_zone_task_vec, ZoneVec, ZoneConfig
+    if name in DEXART_ENVS:
+        from lotus.envs.dexart.dexart_vec import DexArtVec
+        from lotus.envs.dexart.registration import make_dexart_task_vec
+
+        return make_dexart_task_vec, DexArtVec
+    if name.endswith("_multi") and name[: -len("_multi")] in DEXART_ENVS:
+        from lotus.envs.dexart.dexart_vec import DexArtMultiVec, DexArtVec
+        from lotus.envs.dexart.registration import make_dexart_multi_task_vec
+
+        return make_dexart_multi_task_vec, DexArtMultiVec, DexArtVec
+    if name == "adroit_door":
+        from lotus.envs.adroit.door_vec import AdroitDoorVec
+        from lotus.envs.adroit.registration import make_adroit_door_task_vec
+
+        return make_adroit_door_task_vec, AdroitDoorVec
+    if name in ROBOSUITE_ENVS:
+        from lotus.envs.robosuite.manipulation_vec import RobosuiteVec
+        from lotus.envs.robosuite.primitive_world import PrimitiveWorld
+        from lotus.envs.robosuite.registration import make_robosuite_task_vec
+
+        if options.get("action_space") == "primitives":
+            return make_robosuite_task_vec, PrimitiveWorld, RobosuiteVec
+        return make_robosuite_task_vec, RobosuiteVec
+    return None
+
+
+def check_env_options(cfg: Config) -> None:
+    """Every ``env.options`` key must be one the env's factory or world takes (read from their
+    signatures, ``lotus.envs.options``), else a ``ConfigError`` naming it and the known ones."""
+    options = dict(cfg.env.options)
+    chain = _option_chain(cfg.env.name, options)
+    if chain is None or not options:
+        return
+    from lotus.envs.options import unknown_options
+
+    unknown, accepted = unknown_options(chain, options)
+    if unknown:
+        raise ConfigError(f"config key 'env.options': env {cfg.env.name!r} takes no option "
+                          f"{', '.join(map(repr, unknown))} (its options: {', '.join(accepted)})")
+
+
 def check_task_text(text: str, env_propositions: tuple[str, ...] | None = None,
                     env: str = "the environment") -> None:
     """The task, without building the env: a sampler name must name a known family with the
@@ -129,5 +192,6 @@ def preflight(cfg: Config) -> Config:
     if not is_own_env(cfg.env.name):  # your own env reads its tasks itself ("none", "true")
         check_task_text(cfg.env.tasks, env_propositions(cfg), f"env {cfg.env.name!r}")
     check_extra(cfg.env.name)
+    check_env_options(cfg)
     check_run_dir(cfg.run_dir())
     return cfg
