@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -118,3 +119,18 @@ def test_dfa_props_are_checked_alike(tmp_path: Path) -> None:
         "matches [a-z][a-z0-9_]* and is no operator name; several are joined by ',' as in a,b; "
         "'-' is none)"]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_closed_pipe_stops_quietly() -> None:
+    """`lotus tasks sample ... | head -1`: no BrokenPipeError traceback, exit 141 (SIGPIPE)."""
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[1] / "src")}
+    env.pop("LOTUS_DEBUG", None)
+    lotus = subprocess.Popen([sys.executable, "-m", "lotus.cli", "tasks", "sample",
+                              "Until_1_3_1_2", "-n", "20000"], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, env=env)
+    assert lotus.stdout is not None and lotus.stderr is not None
+    first = lotus.stdout.readline()
+    lotus.stdout.close()  # the reader goes away, as `head -1` does
+    stderr = lotus.stderr.read().decode()
+    assert lotus.wait(timeout=120) == 141, stderr
+    assert first.strip() and stderr == ""

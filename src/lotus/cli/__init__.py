@@ -83,6 +83,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("lotus: interrupted at once; what was written before stays (the last checkpoint, "
               "if any)", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader went away (`lotus tasks sample ... | head`): as other Unix tools, stop
+        # quietly. stdout goes to devnull so that Python's own flush at exit cannot fail again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, what a shell reports for a tool killed by the pipe
     except (ValueError, KeyError, FileNotFoundError, UserError, MissingExtra) as error:
         if os.environ.get("LOTUS_DEBUG"):  # developers want the traceback
             raise
