@@ -178,6 +178,21 @@ def test_dfa_state_reuses_the_tasks_automaton():
     assert dfa2 is dfa and dfa.states[state2] is g
 
 
+def test_dfa_state_keeps_each_callers_bound_when_the_automaton_is_cached():
+    """A formula cached under a large bound is still refused under a small one (the DFA encoder's
+    ``max_automaton_states`` held only when no other encoder had built the automaton first); and
+    a progressed formula whose own automaton fits is served even if its task's does not."""
+    f = parse("F (x & F y) & F z")  # 6 states: {}, x, y, z ... its own propositions only
+    big, _ = dfa_state(f, max_states=100)
+    assert big.n_states == 6
+    with pytest.raises(AutomatonTooLargeError, match="more than 3 states"):
+        dfa_state(f, max_states=3)
+    g = progress(f, {"z"})  # F (x & F y): 3 states of its own
+    own, state = dfa_state(g, max_states=3)
+    assert own.n_states == 3 and own.states[state] == g
+    assert dfa_state(f, max_states=100)[0] is big  # the shared entry was left alone
+
+
 def test_render_lists_states_and_grouped_transitions():
     text = ProgressionDFA(parse("!a U (b & F c)")).render()
     assert "4 states" in text

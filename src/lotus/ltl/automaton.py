@@ -330,6 +330,12 @@ def dfa_state(
     key = _normalise_labels(formula, labels)
     known = _registry.setdefault(key, {})
     dfa = known.get(formula)
+    if dfa is not None and dfa.n_states > max_states:
+        # Built under another caller's larger bound (or as part of a larger task's automaton):
+        # the bound is this caller's, on this formula's own automaton, so build that (it raises
+        # if it is too large) and leave the shared entry alone.
+        own = ProgressionDFA(formula, key, max_states=max_states)
+        return own, own.index(formula)
     if dfa is None:
         dfa = ProgressionDFA(formula, key, max_states=max_states)
         if len(known) + dfa.n_states > _REGISTRY_SIZE:
