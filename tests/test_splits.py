@@ -30,6 +30,20 @@ TABLE = {
     ("zones", "partially_ordered", "conjuncts"): "Eventually_3_3_4_4",
     ("zones", "avoidance", "conjuncts"): "Until_1_1_2_2",
     ("letterworld", "partially_ordered", "long"): "Long_25_35",
+    ("letterworld", "mixture", "train"): "MixtureCurriculum_3_6_5_15",
+    ("letterworld", "mixture", "iid"): "MixtureCurriculum_6_6_15_15",
+    ("letterworld", "mixture", "iid_avoidance"): "Until_1_3_1_2",
+    ("letterworld", "mixture", "iid_partially_ordered"): "Eventually_1_5_1_4",
+    ("letterworld", "mixture", "iid_reach_avoid"): "Until_1_6_1_1",
+    ("letterworld", "mixture", "depth_avoidance"): "Until_6_6_1_1",
+    ("letterworld", "mixture", "depth_partially_ordered"): "Eventually_10_15_1_4",
+    # The held-out formula styles (issue 37), in every LetterWorld task type.
+    **{("letterworld", task_type, style): name
+       for task_type in ("avoidance", "partially_ordered", "mixture")
+       for style, name in (("repeated", "Repeated_3_5"), ("disjunctive", "Disjunctive_1_3"),
+                           ("until_chain", "UntilChain_2_4"),
+                           ("eventually_until", "EventuallyUntil_1_3"),
+                           ("implication", "Implication_1_3"))},
 }
 
 
@@ -78,5 +92,8 @@ def test_every_split_is_constructible_and_samples_cosafe_tasks(row):
         f = sampler.sample(rng)
         assert is_cosafe(f)
         assert propositions(f) <= set(sampler.propositions)
+        if row.task_type == "mixture" or row.sampler.split("_")[0] not in ("Until",
+                                                                         "Eventually", "Long"):
+            continue  # a mix of families, or a held-out style (tests/test_heldout_styles.py)
         root = f.args[0] if f.op == "and" else f
-        assert root.op == ("until" if row.task_type == "avoidance" else "eventually")
+        assert root.op == ("until" if row.sampler.startswith("Until") else "eventually")

@@ -4,6 +4,7 @@
     env: letterworld                 # letterworld | zones | bootcamp
     encoders: [none, rgcn, rgtn, lotus]
     task_types: [avoidance, partially_ordered]   # training tasks: each type's i.i.d. split
+                                     # (mixture: its curriculum, lotus.ltl.splits.training_tasks)
     seeds: [1, 2, 3]
     frames: 200000
     base:                            # config keys for every run, as in `lotus train --config`
@@ -37,7 +38,7 @@ from lotus.experiments.config import (
     validate,
     with_preset,
 )
-from lotus.ltl.splits import TASK_TYPES, splits
+from lotus.ltl.splits import env_task_types, splits, training_tasks
 
 DEFAULT_VARIANT = "default"
 # Environments whose evaluation splits are sets of object instances (env options), not task
@@ -108,7 +109,7 @@ class SweepSpec:
         cfg.env.name = self.env
         instance_splits = INSTANCE_SPLITS.get(self.env)
         if instance_splits is None:
-            cfg.env.tasks = splits(self.env, task_type, "iid")
+            cfg.env.tasks = training_tasks(self.env, task_type)
         # else: the category's own task, from its preset (the base may still override it)
         cfg.encoder.name = encoder
         cfg.seed = seed
@@ -141,6 +142,14 @@ def _list(data: dict[str, Any], key: str, kind: type, default: Any = None) -> tu
     return tuple(value)
 
 
+def _default_task_types(env: str) -> tuple[str, ...]:
+    # The single families: the mixture (LetterWorld's third type) is asked for by name.
+    try:
+        return tuple(t for t in env_task_types(env) if t != "mixture")
+    except ValueError:  # an unknown env: the task-type check below names it
+        return ("avoidance", "partially_ordered")
+
+
 def parse_sweep(data: dict[str, Any], where: str = "sweep") -> SweepSpec:
     """A checked SweepSpec from a mapping (a sweep file's contents)."""
     from lotus import encoders
@@ -158,7 +167,8 @@ def parse_sweep(data: dict[str, Any], where: str = "sweep") -> SweepSpec:
     env = str(data.get("env", Config().env.name))
     instance_splits = INSTANCE_SPLITS.get(env)
     task_types = _list(data, "task_types", str,
-                       default=list(TASK_TYPES) if instance_splits is None else [env])
+                       default=list(_default_task_types(env)) if instance_splits is None
+                       else [env])
     seeds = _list(data, "seeds", int, default=[1])
     frames = data.get("frames", Config().frames)
     if isinstance(frames, str):

@@ -17,6 +17,17 @@ Families (the numbers are inclusive ranges, drawn uniformly):
   uniformly per episode (:class:`ArticulatedSampler`, the DexArt-like ``*-Multi-v0`` envs):
   open; touch and withdraw; approach and withdraw. Its propositions are, in this order, the
   part approached, grasped, opened (or turned, pressed) and the hand away.
+- ``MixtureCurriculum_a_b_c_d``: one agent for several families (issue 37): each episode's task
+  comes from avoidance (``Until_1_3_1_2``), reach-avoid (``Until_1_r_1_1``) or partially ordered
+  (``Eventually_1_5_1_4`` or the deeper, narrower ``Eventually_1_p_1_2``), a family a third of
+  the time; ``r`` grows from ``a`` to ``b`` and ``p`` from ``c`` to ``d`` as the training loop
+  reports success (:class:`MixtureCurriculum`); tasks of a held-out style are never drawn.
+- Held-out formula styles (:data:`HELD_OUT_STYLES`), each of a shape no training family draws
+  (``contains`` decides it on the formula): ``Repeated_a_b`` (a sequence that revisits a
+  proposition, ``F (a & F (b & F a))``), ``Disjunctive_a_b`` (``|`` of two goals),
+  ``UntilChain_a_b`` (a nested until chain with one hazard avoided at every level),
+  ``EventuallyUntil_a_b`` (a sequence ``&`` an until chain), ``Implication_a_b``
+  (``((p | q) -> F r) U goal``).
 - ``X_OR_Y[_OR_...]``: as LTL2Action, one formula: a sample of each part joined by ``|``.
 - ``X_MIX_Y[_MIX_...]``: each sample comes from one of the parts, chosen uniformly (to train on
   several families at once). ``_OR_`` binds tighter: ``A_OR_B_MIX_C`` mixes ``A | B`` with ``C``.
@@ -36,7 +47,8 @@ from typing import NamedTuple
 import numpy as np
 
 from lotus.ltl.analysis import propositions as formula_propositions
-from lotus.ltl.formula import And, Eventually, Formula, Not, Or, Until, prop
+from lotus.ltl.formula import And, Eventually, Formula, Implies, Not, Or, Until, prop
+from lotus.ltl.ops import AND, EVENTUALLY, NOT, OR, PROP, UNTIL
 from lotus.ltl.parser import parse
 
 # One step of a sequence: the propositions of which any one completes it (1 or 2 of them).
@@ -318,31 +330,24 @@ class DisjunctionSampler(_Combination):
         return Or(*(s.sample(rng) for s in self.samplers))
 
 
-class ReachAvoidCurriculum(TaskSampler):
-    """``ReachAvoidCurriculum_a_b``: DeepLTL's training curriculum as a task sampler.
-
-    Reach-avoid sequences ``!p1 U (q1 & (!p2 U (q2 & ...)))`` of growing depth: stage ``k``
-    (``0 .. b-a``) draws as ``Until_a_{a+k}_1_1`` (a depth in ``[a, a+k]``, so earlier depths stay
-    in the mix). The training loop reports finished episodes with ``observe``; the stage advances
-    once the mean success over the last ``window`` episodes OF THIS STAGE reaches ``threshold``
-    (0.95, as DeepLTL). Its own window, not the training log's: right after an advance the log's
-    window still holds the easier stage's episodes and would advance again on old evidence.
+class StagedCurriculum(TaskSampler):
+    """A task sampler that moves through ``stages`` (samplers, easiest first) as the training
+    loop reports finished episodes with ``observe``: the stage advances once the mean success
+    over the last ``window`` episodes OF THIS STAGE reaches ``threshold``. Its own window, not
+    the training log's: right after an advance the log's window still holds the easier stage's
+    episodes and would advance again on old evidence.
 
     The stage and window are plain attributes, so they travel with the pickled env (checkpoints).
     Only a top-level sampler is observed: inside ``_MIX_``/``_OR_`` it stays at stage 0.
     """
 
-    def __init__(self, propositions: Sequence[str], min_depth: int, max_depth: int, *,
-                 threshold: float = 0.95, window: int = 100) -> None:
-        name = f"ReachAvoidCurriculum_{min_depth}_{max_depth}"
+    def __init__(self, propositions: Sequence[str], name: str, stages: Sequence[TaskSampler],
+                 threshold: float, window: int) -> None:
         super().__init__(propositions, name)
-        _check_range(name, "depth", min_depth, max_depth)
         if not 0.0 < threshold <= 1.0 or window < 1:
             raise ValueError(f"{name}: threshold must be in (0, 1] and window >= 1, got "
                              f"{threshold!r}, {window!r}")
-        # Built up front: the deepest stage's proposition bound is checked at construction.
-        self.stages = tuple(UntilSampler(self.propositions, min_depth, depth, 1, 1)
-                            for depth in range(min_depth, max_depth + 1))
+        self.stages = tuple(stages)
         self.threshold, self.window = float(threshold), int(window)
         self.stage = 0
         self._recent: list[bool] = []  # successes of this stage's last `window` episodes
@@ -364,6 +369,345 @@ class ReachAvoidCurriculum(TaskSampler):
         self.stage += 1
         self._recent = []
         return True
+
+
+class ReachAvoidCurriculum(StagedCurriculum):
+    """``ReachAvoidCurriculum_a_b``: DeepLTL's training curriculum as a task sampler.
+
+    Reach-avoid sequences ``!p1 U (q1 & (!p2 U (q2 & ...)))`` of growing depth: stage ``k``
+    (``0 .. b-a``) draws as ``Until_a_{a+k}_1_1`` (a depth in ``[a, a+k]``, so earlier depths stay
+    in the mix). The stage advances at ``threshold`` (0.95, as DeepLTL) over ``window`` episodes
+    (:class:`StagedCurriculum`).
+    """
+
+    def __init__(self, propositions: Sequence[str], min_depth: int, max_depth: int, *,
+                 threshold: float = 0.95, window: int = 100) -> None:
+        name = f"ReachAvoidCurriculum_{min_depth}_{max_depth}"
+        _check_range(name, "depth", min_depth, max_depth)
+        # Built up front: the deepest stage's proposition bound is checked at construction.
+        stages = [UntilSampler(propositions, min_depth, depth, 1, 1)
+                  for depth in range(min_depth, max_depth + 1)]
+        super().__init__(propositions, name, stages, threshold, window)
+
+
+# --------------------------------------------------------------------------- held-out styles
+#
+# Formula styles kept out of training (issue 37), to measure how an agent does on formulas
+# written in a way it never trained on. Each sampler's ``contains(f)`` says whether ``f`` has its
+# shape (read off the simplified formula, so it holds for what the constructors return); the
+# mixture curriculum rejects every draw some style contains, so no training task is one of them
+# whatever the families' supports (a partially-ordered sequence may revisit a letter, which is
+# the ``Repeated`` shape). All propositions of a style task are distinct except where the style
+# repeats one on purpose, so no part can absorb another.
+
+
+def sequence_steps(f: Formula) -> tuple[str, ...] | None:
+    """The propositions of ``F (t1 & F (t2 & ... F tn))`` (single propositions), or None."""
+    steps: list[str] = []
+    while f.op == EVENTUALLY:
+        inner = f.args[0]
+        if inner.op == PROP:
+            return (*steps, inner.name)
+        if inner.op != AND or len(inner.args) != 2:
+            return None
+        head = [a for a in inner.args if a.op == PROP]
+        rest = [a for a in inner.args if a.op == EVENTUALLY]
+        if len(head) != 1 or len(rest) != 1:
+            return None
+        steps.append(head[0].name)
+        f = rest[0]
+    return None
+
+
+def until_levels(f: Formula) -> tuple[tuple[frozenset[str], str], ...] | None:
+    """(avoided propositions, proposition reached) per level, outermost first, of an until chain
+    ``A1 U (q1 & (A2 U (q2 & ...)))`` whose ``Ai`` are a negation or a conjunction of negations
+    of propositions; None for any other formula."""
+    levels: list[tuple[frozenset[str], str]] = []
+    while f.op == UNTIL:
+        left, right = f.args
+        parts = left.args if left.op == AND else (left,)
+        if not all(p.op == NOT and p.args[0].op == PROP for p in parts):
+            return None
+        avoid = frozenset(p.args[0].name for p in parts)
+        if right.op == PROP:
+            return (*levels, (avoid, right.name))
+        if right.op != AND or len(right.args) != 2:
+            return None
+        reach = [a for a in right.args if a.op == PROP]
+        deeper = [a for a in right.args if a.op == UNTIL]
+        if len(reach) != 1 or len(deeper) != 1:
+            return None
+        levels.append((avoid, reach[0].name))
+        f = deeper[0]
+    return None
+
+
+def _reach_avoid(levels: Sequence[tuple[Sequence[str], str]]) -> Formula:
+    """The until chain of ``levels`` ((avoided propositions, reached), outermost first)."""
+    task: Formula | None = None
+    for avoid, reach in reversed(levels):
+        goal = prop(reach) if task is None else And(prop(reach), task)
+        task = Until(And(*(Not(prop(p)) for p in avoid)), goal)
+    assert task is not None
+    return task
+
+
+def _single_sequence(names: Sequence[str]) -> Formula:
+    return _sequence_formula(tuple((p,) for p in names))
+
+
+def _in(n: int, bounds: tuple[int, int]) -> bool:
+    return bounds[0] <= n <= bounds[1]
+
+
+class _StyleSampler(TaskSampler):
+    """A held-out style: ``Name_a_b`` with a size in ``[a, b]``, and ``contains``."""
+
+    family = ""
+    min_size = 1
+    # Distinct propositions the largest task needs, from its size (checked at construction).
+    needs: Callable[[int], int] = staticmethod(lambda b: b)
+
+    def __init__(self, propositions: Sequence[str], low: int, high: int) -> None:
+        name = f"{self.family}_{low}_{high}"
+        super().__init__(propositions, name)
+        _check_range(name, "size", low, high)
+        if low < self.min_size:
+            raise ValueError(f"{name}: the size must be at least {self.min_size}")
+        if self.needs(high) > len(self.propositions):
+            raise ValueError(f"{name} needs {self.needs(high)} distinct propositions, "
+                             f"but only {len(self.propositions)} were given")
+        self.sizes = (low, high)
+
+    def _names(self, rng: np.random.Generator, n: int) -> list[str]:
+        """``n`` distinct propositions in a random order."""
+        order = rng.permutation(len(self.propositions))[:n]
+        return [self.propositions[i] for i in order]
+
+    @abstractmethod
+    def contains(self, formula: Formula) -> bool:
+        """True when ``formula`` has this style's shape (and size range)."""
+
+
+class RepeatedSampler(_StyleSampler):
+    """``Repeated_a_b``: one sequence of ``a..b`` (>= 3) single propositions that visits one of
+    them twice, never twice in a row: ``F (a & F (b & F a))``. The others are distinct."""
+
+    family = "Repeated"
+    min_size = 3
+    needs = staticmethod(lambda b: b - 1)
+
+    def plan(self, rng: np.random.Generator) -> tuple[str, ...]:
+        n = _uniform(rng, *self.sizes)
+        pairs = [(i, j) for i in range(n) for j in range(i + 2, n)]
+        first, again = pairs[int(rng.integers(len(pairs)))]
+        names = iter(self._names(rng, n - 1))
+        steps: list[str] = []
+        for position in range(n):
+            steps.append(steps[first] if position == again else next(names))
+        return tuple(steps)
+
+    def sample(self, rng: np.random.Generator) -> Formula:
+        return _single_sequence(self.plan(rng))
+
+    def contains(self, formula: Formula) -> bool:
+        steps = sequence_steps(formula)
+        return (steps is not None and _in(len(steps), self.sizes)
+                and len(set(steps)) < len(steps))
+
+
+def _goal_size(f: Formula) -> int | None:
+    """The length of a single-proposition sequence, or the depth of a one-hazard-per-level
+    until chain (the goals of ``Disjunctive`` and ``EventuallyUntil``); None for other shapes."""
+    steps = sequence_steps(f)
+    if steps is not None:
+        return len(steps)
+    levels = until_levels(f)
+    if levels is not None and all(len(avoid) == 1 for avoid, _ in levels):
+        return len(levels)
+    return None
+
+
+class DisjunctiveSampler(_StyleSampler):
+    """``Disjunctive_a_b``: either of two goals over distinct propositions, each a sequence of
+    ``a..b`` single propositions or (half the time) an avoid-until-reach chain of depth
+    ``a..b``: ``F (a & F b) | (!c U d)``. No training family has a ``|`` at the top."""
+
+    family = "Disjunctive"
+    needs = staticmethod(lambda b: 4 * b)  # two until chains of depth b
+
+    def _goal(self, rng: np.random.Generator, names: list[str]) -> Formula:
+        n = _uniform(rng, *self.sizes)
+        if rng.random() < 0.5:
+            return _single_sequence([names.pop() for _ in range(n)])
+        return _reach_avoid([((names.pop(),), names.pop()) for _ in range(n)])
+
+    def sample(self, rng: np.random.Generator) -> Formula:
+        names = self._names(rng, len(self.propositions))
+        return Or(self._goal(rng, names), self._goal(rng, names))
+
+    def contains(self, formula: Formula) -> bool:
+        if formula.op != OR or len(formula.args) != 2:
+            return False
+        sizes = [_goal_size(f) for f in formula.args]
+        return all(n is not None and _in(n, self.sizes) for n in sizes)
+
+
+class UntilChainSampler(_StyleSampler):
+    """``UntilChain_a_b``: a nested until chain of depth ``a..b`` (>= 2) in which one hazard is
+    avoided at every level, beside the level's own: ``(!h & !p) U (q & ((!h & !r) U s))``. The
+    ``Until`` family avoids one proposition per level, each used once."""
+
+    family = "UntilChain"
+    min_size = 2
+    needs = staticmethod(lambda b: 2 * b + 1)
+
+    def sample(self, rng: np.random.Generator) -> Formula:
+        n = _uniform(rng, *self.sizes)
+        hazard, *names = self._names(rng, 2 * n + 1)
+        return _reach_avoid([((hazard, names[2 * i]), names[2 * i + 1]) for i in range(n)])
+
+    def contains(self, formula: Formula) -> bool:
+        levels = until_levels(formula)
+        if levels is None or not _in(len(levels), self.sizes):
+            return False
+        shared = frozenset.intersection(*(avoid for avoid, _ in levels))
+        return all(len(avoid) == 2 for avoid, _ in levels) and len(shared) == 1
+
+
+class EventuallyUntilSampler(_StyleSampler):
+    """``EventuallyUntil_a_b``: a sequence of ``a..b`` single propositions AND an
+    avoid-until-reach chain of depth ``a..b``, over distinct propositions:
+    ``F (a & F b) & (!c U d)``. Training draws each task from one family, never both."""
+
+    family = "EventuallyUntil"
+    needs = staticmethod(lambda b: 3 * b)
+
+    def sample(self, rng: np.random.Generator) -> Formula:
+        names = self._names(rng, len(self.propositions))
+        sequence = _single_sequence([names.pop() for _ in range(_uniform(rng, *self.sizes))])
+        chain = _reach_avoid([((names.pop(),), names.pop())
+                              for _ in range(_uniform(rng, *self.sizes))])
+        return And(sequence, chain)
+
+    def contains(self, formula: Formula) -> bool:
+        if formula.op != AND or len(formula.args) != 2:
+            return False
+        steps = [sequence_steps(f) for f in formula.args]
+        levels = [until_levels(f) for f in formula.args]
+        for s, chain in ((0, 1), (1, 0)):
+            seq, lev = steps[s], levels[chain]
+            if (seq is not None and lev is not None and _in(len(seq), self.sizes)
+                    and _in(len(lev), self.sizes) and all(len(a) == 1 for a, _ in lev)):
+                return True
+        return False
+
+
+class ImplicationSampler(_StyleSampler):
+    """``Implication_a_b``: ``((p | q) -> F r) U goal``, the goal a sequence of ``a..b`` single
+    propositions (``g1 & F (g2 & ...)``): reach the goal, and every step on ``p`` or ``q`` before
+    it obliges a later ``r``. An implication over a disjunction is co-safe (its NNF
+    ``(!p & !q) | F r`` has no ``G``), but at the top level it would be decided by the first
+    step's label alone (``true`` on an empty cell); on the left of an until it holds at every
+    step up to the goal."""
+
+    family = "Implication"
+    needs = staticmethod(lambda b: b + 3)
+
+    def sample(self, rng: np.random.Generator) -> Formula:
+        n = _uniform(rng, *self.sizes)
+        p, q, r, *goal = self._names(rng, n + 3)
+        rest = _single_sequence(goal[1:]) if n > 1 else None
+        target = prop(goal[0]) if rest is None else And(prop(goal[0]), rest)
+        return Until(Implies(Or(prop(p), prop(q)), Eventually(prop(r))), target)
+
+    def contains(self, formula: Formula) -> bool:
+        if formula.op != UNTIL:
+            return False
+        left, right = formula.args
+        if left.op != OR or not any(a.op == EVENTUALLY for a in left.args):
+            return False
+        if right.op == PROP:
+            return _in(1, self.sizes)
+        heads = [a for a in right.args if a.op == PROP] if right.op == AND else []
+        tails = [sequence_steps(a) for a in right.args if a.op == EVENTUALLY] \
+            if right.op == AND else []
+        return (len(heads) == 1 and len(tails) == 1 and tails[0] is not None
+                and _in(1 + len(tails[0]), self.sizes))
+
+
+# The held-out styles of the LetterWorld splits (lotus.ltl.splits), split name -> sampler name.
+HELD_OUT_STYLES: dict[str, str] = {
+    "repeated": "Repeated_3_5",
+    "disjunctive": "Disjunctive_1_3",
+    "until_chain": "UntilChain_2_4",
+    "eventually_until": "EventuallyUntil_1_3",
+    "implication": "Implication_1_3",
+}
+
+
+def held_out_style(formula: Formula, propositions: Sequence[str]) -> str | None:
+    """The split name of the held-out style ``formula`` belongs to, or None."""
+    for style, name in HELD_OUT_STYLES.items():
+        sampler = make_sampler(name, propositions)
+        assert isinstance(sampler, _StyleSampler)
+        if sampler.contains(formula):
+            return style
+    return None
+
+
+class MixtureCurriculum(StagedCurriculum):
+    """``MixtureCurriculum_a_b_c_d``: one agent for avoidance, reach-avoid and partially-ordered
+    tasks, deepening as it succeeds (issue 37).
+
+    Each episode's task comes from one family, a third of the time each: avoidance
+    ``Until_1_3_1_2``; reach-avoid ``Until_1_r_1_1``; partially ordered, half the time
+    ``Eventually_1_5_1_4`` and half the time ``Eventually_1_p_1_2``. Stage ``k`` of ``n``
+    (``n = b - a + 1``) has ``r = a + k`` and ``p = c + round(k (d - c) / (n - 1))``
+    (``p = d`` with one stage). With ``MixtureCurriculum_3_6_5_15`` the first stage is the
+    families' i.i.d. depths and the last reaches the Depth↑ splits' (``Until_6_6_1_1``,
+    ``Eventually_10_15_1_4``); ``MixtureCurriculum_6_6_15_15`` is that last stage alone. The
+    deep partially-ordered tasks have at most 2 conjuncts: 4 sequences of 15 steps have some
+    16^4 automaton states, past the bound of DeepLTL's encoder (10,000), which builds one for
+    every fresh task; the width of 1..4 conjuncts is the shallow part's.
+
+    The stage advances as :class:`StagedCurriculum` says, at ``threshold`` (0.9: the mean over
+    the mixture includes its hardest family, where DeepLTL's 0.95 is over one) over ``window``
+    episodes. A draw of a held-out style (:data:`HELD_OUT_STYLES`) is rejected and drawn again
+    from the same generator, so sampling stays a function of the seed.
+    """
+
+    max_redraws = 1000  # a style's share of a family is far below 1/2: never reached
+
+    def __init__(self, propositions: Sequence[str], min_reach_avoid: int, max_reach_avoid: int,
+                 min_ordered: int, max_ordered: int, *, threshold: float = 0.9,
+                 window: int = 100) -> None:
+        name = f"MixtureCurriculum_{min_reach_avoid}_{max_reach_avoid}_{min_ordered}_{max_ordered}"
+        _check_range(name, "reach-avoid depth", min_reach_avoid, max_reach_avoid)
+        _check_range(name, "partially-ordered depth", min_ordered, max_ordered)
+        n = max_reach_avoid - min_reach_avoid + 1
+        avoidance = UntilSampler(propositions, 1, 3, 1, 2)
+        wide = EventuallySampler(propositions, 1, 5, 1, 4)
+        stages = []
+        for k in range(n):
+            depth = max_ordered if n == 1 else min_ordered + round(
+                k * (max_ordered - min_ordered) / (n - 1))
+            deep = EventuallySampler(propositions, 1, depth, 1, 2)
+            stages.append(MixtureSampler([
+                avoidance, UntilSampler(propositions, 1, min_reach_avoid + k, 1, 1),
+                MixtureSampler([wide, deep])]))
+        super().__init__(propositions, name, stages, threshold, window)
+        self.styles = tuple(make_sampler(s, self.propositions) for s in HELD_OUT_STYLES.values())
+
+    def sample(self, rng: np.random.Generator) -> Formula:
+        stage = self.stages[self.stage]
+        for _ in range(self.max_redraws):
+            task = stage.sample(rng)
+            if not any(style.contains(task) for style in self.styles):
+                return task
+        raise RuntimeError(f"{self.name}: {self.max_redraws} draws in a row were of a held-out "
+                           "style")
 
 
 # --------------------------------------------------------------------------- names
@@ -397,6 +741,27 @@ FAMILIES: dict[str, Family] = {
                (("a_b", "DeepLTL's curriculum: reach-avoid sequences, depth a..a+stage, the "
                         "stage advancing at 0.95 success"),),
                ReachAvoidCurriculum),
+        Family("MixtureCurriculum",
+               (("a_b_c_d", "one task a third of the time from avoidance (Until_1_3_1_2), "
+                            "reach-avoid (Until_1_r_1_1) and partially ordered "
+                            "(Eventually_1_5_1_4 or Eventually_1_p_1_2), r growing a..b and p "
+                            "c..d with success; no held-out style"),),
+               MixtureCurriculum),
+        Family("Repeated", (("a_b", "held-out style: one sequence of a..b (>= 3) single "
+                                    "propositions that revisits one: F (a & F (b & F a))"),),
+               RepeatedSampler),
+        Family("Disjunctive", (("a_b", "held-out style: either of two goals, each a sequence "
+                                       "or an until chain of size a..b"),),
+               DisjunctiveSampler),
+        Family("UntilChain", (("a_b", "held-out style: an until chain of depth a..b (>= 2), "
+                                      "one hazard avoided at every level"),),
+               UntilChainSampler),
+        Family("EventuallyUntil", (("a_b", "held-out style: a sequence & an until chain, each "
+                                           "of size a..b"),),
+               EventuallyUntilSampler),
+        Family("Implication", (("a_b", "held-out style: ((p | q) -> F r) U goal, the goal a "
+                                       "sequence of a..b propositions"),),
+               ImplicationSampler),
     )
 }
 

@@ -1,8 +1,19 @@
 """The named task splits of the LOTUS evaluation, as LTL2Action sampler names.
 
-Training uses the ``iid`` split; ``depth`` and ``conjuncts`` test generalisation to deeper or wider
-tasks; ``long`` (LetterWorld only) is the longer-task evaluation with 25..35 sub-goals, reported
-per n with ``Long_{n}`` for n in :data:`LONG_SUBGOALS`.
+Training uses the ``iid`` split (or ``train`` where a task type has one: :func:`training_tasks`);
+``depth`` and ``conjuncts`` test generalisation to deeper or wider tasks; ``long`` (LetterWorld
+only) is the longer-task evaluation with 25..35 sub-goals, reported per n with ``Long_{n}`` for n
+in :data:`LONG_SUBGOALS`.
+
+LetterWorld has a third task type, ``mixture`` (issue 37): one agent trained on avoidance,
+reach-avoid and partially-ordered tasks with a curriculum over depth (``train``:
+``MixtureCurriculum_3_6_5_15``); its ``iid`` is the curriculum's last stage, and
+``iid_avoidance`` ... ``depth_partially_ordered`` are the single families' own splits. Every
+LetterWorld task type has the held-out formula styles (``repeated``, ``disjunctive``,
+``until_chain``, ``eventually_until``, ``implication``: ``lotus.ltl.samplers.HELD_OUT_STYLES``),
+shapes that no training family of this table draws (for ``repeated``, a partially-ordered
+sequence that revisits a letter, that holds of the mixture only, which rejects them: the
+``Eventually`` family can draw one).
 
 ZoneEnv has only 4 propositions. LTL2Action's bound for Until tasks (2·max_depth·max_conjuncts
 distinct propositions) is exactly 4 for every ZoneEnv avoidance split, so all of them are
@@ -13,7 +24,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from lotus.ltl.samplers import TaskSampler, make_sampler
+from lotus.ltl.samplers import HELD_OUT_STYLES, TaskSampler, make_sampler
 
 LETTERWORLD_PROPOSITIONS: tuple[str, ...] = tuple("abcdefghijkl")
 ZONES_PROPOSITIONS: tuple[str, ...] = ("black", "red", "white", "yellow")
@@ -35,14 +46,20 @@ ENVIRONMENTS: dict[str, tuple[str, ...]] = {
     "zones": ZONES_PROPOSITIONS,
     **MULTI_TASK_PROPOSITIONS,
 }
-TASK_TYPES: tuple[str, ...] = ("avoidance", "partially_ordered")
+TASK_TYPES: tuple[str, ...] = ("avoidance", "partially_ordered", "mixture")
 
 _SPLITS: dict[tuple[str, str], dict[str, str]] = {
     ("letterworld", "avoidance"): {
-        "iid": "Until_1_3_1_2", "depth": "Until_6_6_1_1", "conjuncts": "Until_2_2_3_3"},
+        "iid": "Until_1_3_1_2", "depth": "Until_6_6_1_1", "conjuncts": "Until_2_2_3_3",
+        **HELD_OUT_STYLES},
     ("letterworld", "partially_ordered"): {
         "iid": "Eventually_1_5_1_4", "depth": "Eventually_10_15_1_4",
-        "conjuncts": "Eventually_5_5_8_12", "long": "Long_25_35"},
+        "conjuncts": "Eventually_5_5_8_12", "long": "Long_25_35", **HELD_OUT_STYLES},
+    ("letterworld", "mixture"): {
+        "train": "MixtureCurriculum_3_6_5_15", "iid": "MixtureCurriculum_6_6_15_15",
+        "iid_avoidance": "Until_1_3_1_2", "iid_partially_ordered": "Eventually_1_5_1_4",
+        "iid_reach_avoid": "Until_1_6_1_1", "depth_avoidance": "Until_6_6_1_1",
+        "depth_partially_ordered": "Eventually_10_15_1_4", **HELD_OUT_STYLES},
     ("zones", "avoidance"): {
         "iid": "Until_1_2_1_1", "depth": "Until_2_2_1_1", "conjuncts": "Until_1_1_2_2"},
     ("zones", "partially_ordered"): {
@@ -55,7 +72,7 @@ _ALIASES: dict[str, dict[str, str]] = {
     "environment": {"letterenv": "letterworld", "letter": "letterworld", "zoneenv": "zones",
                     "zone": "zones"},
     "task type": {"until": "avoidance", "eventually": "partially_ordered",
-                  "partiallyordered": "partially_ordered"},
+                  "partiallyordered": "partially_ordered", "mix": "mixture"},
     "split": {"conjunct": "conjuncts", "conjunctions": "conjuncts"},
 }
 
@@ -89,11 +106,30 @@ def splits(env: str, task_type: str, split: str) -> str:
         raise ValueError(f"{env} has no task splits: its tasks are Articulated_3, and it is "
                          "evaluated on object sets (seen, unseen, unseen_scale)")
     task_type = _resolve("task type", task_type, list(TASK_TYPES))
+    if (env, task_type) not in _SPLITS:
+        raise ValueError(f"{env} has no {task_type} task type; its task types: "
+                         f"{', '.join(env_task_types(env))}")
     table = _SPLITS[env, task_type]
     try:
         return table[_resolve("split", split, list(table))]
     except ValueError as error:
         raise ValueError(f"{env}/{task_type}: {error}") from None
+
+
+def env_task_types(env: str) -> tuple[str, ...]:
+    """The task types ``env`` has splits for, in :data:`TASK_TYPES` order."""
+    env = _resolve("environment", env, list(ENVIRONMENTS))
+    return tuple(t for t in TASK_TYPES if (env, t) in _SPLITS)
+
+
+def training_tasks(env: str, task_type: str) -> str:
+    """The sampler a task type trains on: its ``train`` split (a curriculum) where it has one,
+    else its ``iid`` split. They differ only for ``mixture``, whose ``iid`` is the curriculum's
+    last stage: an evaluation builds a fresh sampler, which a curriculum would start at stage 0."""
+    try:
+        return splits(env, task_type, "train")
+    except ValueError:
+        return splits(env, task_type, "iid")
 
 
 def split_sampler(env: str, task_type: str, split: str) -> TaskSampler:
