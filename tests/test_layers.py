@@ -13,8 +13,9 @@ from pathlib import Path
 import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "lotus"
-LAYERS = {"ltl": 0, "envs": 1, "encoders": 1, "representation": 2, "rl": 3, "experiments": 4,
-          "api": 5, "cli": 6}
+# lotus.pretrained is the shipped agents' folder and a standard-library resolver.
+LAYERS = {"ltl": 0, "pretrained": 0, "envs": 1, "encoders": 1, "representation": 2, "rl": 3,
+          "experiments": 4, "api": 5, "cli": 6}
 
 
 def layer_of(module: str) -> int | None:

@@ -1,4 +1,4 @@
-"""The Python API: ``lotus.train(config)`` and ``lotus.load(run_dir)``.
+"""The Python API: ``lotus.train(config)`` and ``lotus.load(run_dir | "pretrained:<name>")``.
 
     run = lotus.train({"env": {"tasks": "Eventually_1_5_1_4"}, "encoder": {"name": "rgtn"},
                        "frames": 200_000, "out": "runs/x"})
@@ -53,6 +53,7 @@ class TrainedAgent:
         self.config = config
         self.run_dir = run_dir
         self._cache = None
+        self.manifest: dict[str, Any] | None = None  # a pretrained agent's (lotus.pretrained)
 
     @property
     def propositions(self) -> tuple[str, ...]:
@@ -113,14 +114,25 @@ class TrainedAgent:
 
 
 def load(run_dir: str | Path, device: str = "cpu",
-         sample_at_eval: bool | None = None) -> TrainedAgent:
+         sample_at_eval: bool | None = None,
+         pretrained_root: str | Path | None = None) -> TrainedAgent:
     """The agent of a run folder (its last checkpoint), ready to ``act``.
+
+    ``run_dir`` may name a shipped agent, ``"pretrained:<name>"`` (``lotus.pretrained``): an
+    unknown name raises ``PretrainedNotFoundError`` listing the available ones. They are looked
+    up in ``pretrained_root``, else ``$LOTUS_PRETRAINED_ROOT``, else the package's own folder;
+    the agent's ``manifest`` (training command, commit, measured success) is then set.
 
     With LOTUS's add-on (``lotus``, ``tlpg``, ``<encoder>+lotus`` ...) the heads see the mean
     task representation ψ̂; ``sample_at_eval=True`` samples ψ̂_π ~ N(ψ̂, ϱ) instead (default: the
     run's ``representation.sample_at_eval``)."""
+    from lotus import pretrained
     from lotus.experiments.factories import load_agent
 
+    manifest = None
+    if pretrained.is_pretrained(run_dir):
+        run_dir = pretrained.resolve(str(run_dir), pretrained_root)
+        manifest = pretrained.manifest(run_dir)
     run_dir = Path(run_dir)
     agent, cfg = load_agent(run_dir, device)
     rep = getattr(agent, "representation", None)
@@ -130,4 +142,6 @@ def load(run_dir: str | Path, device: str = "cpu",
                              "representation add-on")
         rep.config = rep.config.replace(sample_at_eval=bool(sample_at_eval))
         cfg.representation.sample_at_eval = bool(sample_at_eval)
-    return TrainedAgent(agent, cfg, run_dir)
+    trained = TrainedAgent(agent, cfg, run_dir)
+    trained.manifest = manifest
+    return trained

@@ -1,8 +1,9 @@
-"""The ``lotus`` command line: ``lotus tasks | train | eval | sweep | report | cost | plot | play``.
+"""The ``lotus`` command line: ``lotus tasks | train | eval | sweep | report | cost | plot | play |
+watch``.
 
 Every command's parser lives in this package (one module per command: ``tasks``, ``commands``
-for train / eval / sweep, ``report``, ``cost``, ``plot``, ``play``); what they run lives below it
-(``lotus.experiments``, ``lotus.api``).
+for train / eval / sweep, ``report``, ``cost``, ``plot``, ``play``, ``watch``); what they run
+lives below it (``lotus.experiments``, ``lotus.api``).
 
 User mistakes (a bad formula, an unknown sampler, a bad config key, a missing optional extra) print
 one clear line on stderr and exit with status 2; no traceback (set ``LOTUS_DEBUG=1`` to see one).
@@ -46,6 +47,8 @@ _DELEGATED = {
     "plot": ("lotus.cli.plot", "plot_main",
              "a run's training curves as a PNG (see `lotus plot -h`)"),
     "play": ("lotus.cli.play", "main", "step LetterWorld by keyboard"),
+    "watch": ("lotus.cli.watch", "main",
+              "watch an agent solve a formula you type (see `lotus watch -h`)"),
 }
 
 
