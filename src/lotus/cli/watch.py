@@ -242,10 +242,11 @@ def write_gif(episode: Episode, path: str | Path, max_steps: int, fps: int = 4) 
                          f"step {f.step}/{max_steps}  label {f.label}")
               for f in episode.frames]
     images = _pad(images)
-    images += [images[-1]] * fps
+    # Held by its duration: a GIF writer merges repeated identical frames into one anyway.
+    durations = [1000 / fps] * (len(images) - 1) + [1000 / fps + 1000]
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    imageio.mimsave(path, images, format="gif", duration=1000 / fps, loop=0)
+    imageio.mimsave(path, images, format="gif", duration=durations, loop=0)
     return path
 
 
