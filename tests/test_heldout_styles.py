@@ -215,3 +215,15 @@ def test_the_repeated_style_is_rejected_not_absent():
     # The plain partially-ordered family does draw revisits: the mixture has to reject them.
     po = draws("Eventually_1_5_1_4", 3000)
     assert any(held_out_style(f, LETTERS) == "repeated" for f in po)
+
+
+def test_the_mixture_stage_travels_with_a_pickle():
+    # The env (and its sampler) is pickled into every checkpoint: a resumed run keeps its stage.
+    import pickle
+
+    m = MixtureCurriculum(LETTERS, 3, 6, 5, 15, window=4)
+    assert m.observe([True] * 4) and m.stage == 1
+    back = pickle.loads(pickle.dumps(m))
+    assert back.stage == 1 and back.name == "MixtureCurriculum_3_6_5_15"
+    a, b = np.random.default_rng(7), np.random.default_rng(7)
+    assert [m.sample(a) for _ in range(20)] == [back.sample(b) for _ in range(20)]

@@ -185,7 +185,7 @@ def test_the_shipped_sweep_files_are_valid(path: Path) -> None:
     from lotus.envs.tasks import check_task
     from lotus.experiments.config import ENV_PRESETS, resolve_variant
     from lotus.experiments.sweep_spec import INSTANCE_SPLITS, load_sweep
-    from lotus.ltl.splits import env_propositions, split_sampler, splits
+    from lotus.ltl.splits import env_propositions, split_sampler, training_tasks
     from lotus.ltl.vocabulary import Vocabulary
 
     spec = load_sweep(path)
@@ -206,7 +206,8 @@ def test_the_shipped_sweep_files_are_valid(path: Path) -> None:
     for run in runs:
         cfg = run.build_config()  # the stored dict, read back and validated as a run reads it
         assert (cfg.env.name, cfg.seed, cfg.frames) == (spec.env, run.seed, spec.frames)
-        assert cfg.env.tasks == splits(spec.env, run.task_type, "iid")
+        # the iid split, or the task type's curriculum (the mixture's)
+        assert cfg.env.tasks == training_tasks(spec.env, run.task_type)
         samplers |= {(run.task_type, split) for split, *_ in (("iid",), *run.eval_splits)}
         # Encoder options only meet the encoder when a run starts: build each kind once now.
         encoder, _ = resolve_variant(cfg)
