@@ -78,6 +78,11 @@ class GymnasiumWorld:
         self._obs = np.zeros((self.num_envs, *space.shape), dtype=np.float32)
         self._labels = np.zeros(self.num_envs, dtype=np.int64)
 
+    @property
+    def labels(self) -> np.ndarray:
+        """int64 ``[N]``: each env's label id now."""
+        return self._labels
+
     # ------------------------------------------------------------------ BatchedWorld
 
     def reset_envs(self, index: np.ndarray | Sequence[int],

@@ -55,6 +55,7 @@ class LetterWorldVec:
         self.rows = np.zeros(num_envs, dtype=np.int64)
         self.cols = np.zeros(num_envs, dtype=np.int64)
         self.steps = np.zeros(num_envs, dtype=np.int64)
+        self.labels = np.zeros(num_envs, dtype=np.int64)  # of each env's last step
         self._flat_offset = np.arange(num_envs, dtype=np.int64) * cells
         # LetterWorld gives no reward of its own and never terminates: shared read-only arrays.
         self._zero_reward = np.zeros(num_envs, dtype=np.float32)
@@ -86,7 +87,7 @@ class LetterWorldVec:
         self.cols = (self.cols + self.layout.move_cols[actions]) % self.size
         self.steps += 1
         cell = self.rows * self.size + self.cols
-        labels = np.take(self.grid, self._flat_offset + cell)
+        labels = self.labels = np.take(self.grid, self._flat_offset + cell)
         truncated = self.steps >= self.layout.timeout
         return self._zero_reward, self._never, truncated, labels
 

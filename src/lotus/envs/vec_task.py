@@ -32,7 +32,7 @@ episodes end only where the world ends them (standard benchmarks on the env's ow
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
@@ -46,8 +46,15 @@ from lotus.envs.tasks import TaskChecker, TaskSpec, as_sampler, task_id_space, t
 from lotus.ltl.formula import TRUE, Formula
 
 
+@runtime_checkable
 class BatchedWorld(Protocol):
-    """A batch of labelled environments without auto-reset (e.g. LetterWorldVec)."""
+    """A batch of labelled environments without auto-reset (e.g. LetterWorldVec): what
+    :class:`VecTaskEnv` steps.
+
+    Optional: ``early_end_bonus(index) -> float32[len(index)]``, what ending envs ``index`` now
+    forfeits of a per-step dense reward; :class:`VecTaskEnv` adds it to r_φ on success. A world
+    without one leaves it out (see :class:`DenseRewardWorld`, which has it).
+    """
 
     num_envs: int
     propositions: tuple[str, ...]
@@ -55,6 +62,10 @@ class BatchedWorld(Protocol):
     single_observation_space: gym.Space
     single_action_space: gym.Space
     render_mode: str | None
+    #: int64 ``[N]``: the label id of each env's state now (after a step, that step's label
+    #: ids). A world replaces the array rather than write into it: the task env's info may
+    #: still hold the old one.
+    labels: np.ndarray
 
     def reset_envs(self, index: np.ndarray, seeds: Sequence[int | None] | None = None) -> None:
         """Start new episodes in envs ``index`` (re-seeded first when ``seeds`` is given)."""
@@ -68,6 +79,25 @@ class BatchedWorld(Protocol):
 
     def render(self, index: int = 0, caption: str = "") -> Any:
         """A frame of env ``index``."""
+
+
+@runtime_checkable
+class DenseRewardWorld(BatchedWorld, Protocol):
+    """A :class:`BatchedWorld` with per-env generators, an episode length and a weighted dense
+    reward R̃ that pays every step (the serial MuJoCo worlds, :class:`lotus.envs.serial.
+    SerialWorld`). :class:`~lotus.envs.worlds.BatchOfOneEnv` needs ``rngs`` and ``labels``."""
+
+    #: one generator per env, what its resets draw from; ``reset_envs(index, seeds)`` replaces
+    #: ``rngs[i]`` by ``gymnasium.utils.seeding.np_random(seed)[0]`` first
+    rngs: list[np.random.Generator]
+    steps: np.ndarray  # int64 [N]: steps of each env's episode so far
+    episode_length: int  # steps before truncation
+    dense_weight: float  # the weight of R̃ in the returned reward
+    success_bonus: bool  # whether early_end_bonus pays anything
+
+    def early_end_bonus(self, index: np.ndarray) -> np.ndarray:
+        """float32 ``[len(index)]``: what ending envs ``index`` now forfeits of R̃ (its best step
+        times the weight, for every step left; zeros without ``success_bonus``)."""
 
 
 class VecTaskEnv(VectorEnv):

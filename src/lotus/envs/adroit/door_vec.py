@@ -20,7 +20,6 @@ reset, so a seed fixes the door's position (x in [-0.3, -0.2], y in [0.25, 0.35]
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import mujoco
@@ -32,14 +31,7 @@ from lotus.envs.adroit.package import door_env_class
 from lotus.envs.caption import captioned
 from lotus.envs.dexart.scene import HAND_PARTS
 from lotus.envs.offscreen import unavailable
-from lotus.envs.worlds import (
-    check_num_envs,
-    check_render_mode,
-    forfeited_reward,
-    observe_rows,
-    read_only_zeros,
-    reseed,
-)
+from lotus.envs.serial import SerialWorld, integration_state, restore_integration_state
 
 METADATA: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 20}
 EPISODE_LENGTH = 200
@@ -61,8 +53,8 @@ def _geom_parts(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     return body_part[geom_body], geom_body == model.body("latch").id
 
 
-class AdroitDoorVec:
-    """``num_envs`` AdroitHandDoor envs.
+class AdroitDoorVec(SerialWorld):
+    """``num_envs`` AdroitHandDoor envs (a :class:`~lotus.envs.serial.SerialWorld`).
 
     Args:
         num_envs: batch size.
@@ -75,18 +67,14 @@ class AdroitDoorVec:
     """
 
     metadata = METADATA
+    best_step = 1.0  # R̃ with the door open
 
     def __init__(self, num_envs: int, render_mode: str | None = None, *,
                  episode_length: int = EPISODE_LENGTH, dense_reward: float = 1.0,
                  success_bonus: bool = True) -> None:
-        check_num_envs(num_envs)
-        check_render_mode(render_mode, METADATA["render_modes"])
+        super().__init__(num_envs, render_mode, episode_length=episode_length,
+                         dense_reward=dense_reward, success_bonus=success_bonus)
         door_env = door_env_class()
-        self.num_envs = num_envs
-        self.render_mode = render_mode
-        self.episode_length = int(episode_length)
-        self.dense_weight = float(dense_reward)
-        self.success_bonus = bool(success_bonus)
         self.propositions: tuple[str, ...] = lab.PROPOSITIONS
         self.label_sets: tuple[frozenset[str], ...] = lab.LABEL_SETS
         self.envs: list[Any] = [door_env(render_mode=render_mode) for _ in range(num_envs)]
@@ -104,8 +92,6 @@ class AdroitDoorVec:
                                                    high.astype(np.float32), dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, (ACTION_SIZE,), dtype=np.float32)
         n = num_envs
-        self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
-        self.steps = np.zeros(n, dtype=np.int64)
         self.obs = np.zeros((n, OBS_SIZE), dtype=np.float32)
         # What the labels and R̃ are computed from (kept for tests and diagnostics).
         self.distance = np.zeros(n)
@@ -115,51 +101,31 @@ class AdroitDoorVec:
         self.speed_sq = np.zeros(n)
         self.env_reward = np.zeros(n)  # what the wrapped env's step() returned, unscaled
         self.labels = np.zeros(n, dtype=np.int64)
-        self._never = read_only_zeros(n, bool)
 
-    # ------------------------------------------------------------------ BatchedWorld
+    # ------------------------------------------------------------------ SerialWorld
 
-    def reset_envs(self, index: np.ndarray | Sequence[int],
-                   seeds: Sequence[int | None] | None = None) -> None:
-        """Start new episodes in envs ``index``; ``seeds`` (one per index) re-seeds them first."""
-        index = reseed(self.rngs, index, seeds)
-        for i in index.tolist():
-            env = self.envs[i]
-            env.np_random = self.rngs[i]  # the env draws the door's position from it
-            obs, _ = env.reset()
-            self.obs[i] = obs
-            self.steps[i] = 0
-            self.env_reward[i] = 0.0
+    def _reset_env(self, i: int) -> None:
+        env = self.envs[i]
+        env.np_random = self.rngs[i]  # the env draws the door's position from it
+        obs, _ = env.reset()
+        self.obs[i] = obs
+        self.env_reward[i] = 0.0
+
+    def _after_reset(self, index: np.ndarray) -> None:
         self._measure(index)
 
-    def early_end_bonus(self, index: np.ndarray) -> np.ndarray:
-        """What ending envs ``index`` now forfeits: R̃'s best step (1, the door open) times its
-        weight for every step left; the task wrapper pays it on success. Zeros with
-        ``success_bonus=False``."""
-        if not self.success_bonus:
-            return np.zeros(len(index), dtype=np.float32)
-        return forfeited_reward(self.steps[index], self.episode_length,
-                                (1.0) * self.dense_weight)
-
-    def step_world(self, actions: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Advance every env one step; ``(R̃, terminated, truncated, label id)``, each ``[N]``.
-        The terminated array is shared and read-only (always False)."""
+    def _step_envs(self, actions: np.ndarray) -> None:
         actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, ACTION_SIZE)
         for i, env in enumerate(self.envs):
             obs, reward, *_ = env.step(actions[i])  # clips to [-1, 1] itself
             self.obs[i] = obs
             self.env_reward[i] = reward
-        self.steps += 1
-        self._measure()
-        reward = lab.door_reward(self.distance, self.hinge, self.speed_sq)
-        if self.dense_weight != 1.0:
-            reward = (reward * self.dense_weight).astype(np.float32)
-        return reward, self._never, self.steps >= self.episode_length, self.labels
 
-    def observe(self, index: np.ndarray | None = None) -> np.ndarray:
-        """float32 ``[N, 39]`` (see the module doc)."""
-        return observe_rows(self.obs, index)
+    def _measure_step(self) -> np.ndarray:
+        self._measure()
+        return lab.door_reward(self.distance, self.hinge, self.speed_sq)
+
+    # ------------------------------------------------------------------ BatchedWorld
 
     def render(self, index: int = 0, caption: str = "") -> np.ndarray | None:
         """An RGB frame of env ``index`` from the wrapped env's renderer (needs offscreen GL;
@@ -243,7 +209,7 @@ class AdroitDoorVec:
         # qpos, qvel, act, warm start, controls, applied forces) and its door's randomised
         # position, which reset_model writes into the model, instead.
         state = self.__dict__.copy()
-        state["envs"] = [{"physics": _integration_state(env),
+        state["envs"] = [{"physics": integration_state(env.model, env.data),
                           "door_body_pos": env.model.body_pos[env.door_body_id].copy()}
                          for env in self.envs]
         return state
@@ -257,16 +223,8 @@ class AdroitDoorVec:
             env = door_env(render_mode=self.render_mode)
             env.np_random = self.rngs[i]
             env.model.body_pos[env.door_body_id] = env_state["door_body_pos"]
-            mujoco.mj_setState(env.model, env.data, env_state["physics"], _INTEGRATION)
+            restore_integration_state(env.model, env.data, env_state["physics"])
             # The next step's mj_step recomputes the kinematics from this state, as it would
             # have in the pickled env; contacts and sites are read only after a step or a reset.
             self.envs.append(env)
 
-
-_INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
-
-
-def _integration_state(env: Any) -> np.ndarray:
-    physics = np.empty(mujoco.mj_stateSize(env.model, _INTEGRATION))
-    mujoco.mj_getState(env.model, env.data, physics, _INTEGRATION)
-    return physics

@@ -33,14 +33,7 @@ from lotus.envs.dexart import labels as lab
 from lotus.envs.dexart.objects import CATEGORIES, PART_NAME, ObjectInstance, instances
 from lotus.envs.dexart.scene import CAMERA, HAND_PARTS, SceneIndex, scene_model
 from lotus.envs.offscreen import make_renderer
-from lotus.envs.worlds import (
-    check_num_envs,
-    check_render_mode,
-    forfeited_reward,
-    observe_rows,
-    read_only_zeros,
-    reseed,
-)
+from lotus.envs.serial import SerialWorld, integration_state, restore_integration_state
 
 METADATA: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 20}
 FRAME_SKIP = 5
@@ -69,8 +62,8 @@ def _rest_pose(model: mujoco.MjModel, ctrl: np.ndarray) -> np.ndarray:
     return q[hand]
 
 
-class DexArtVec:
-    """``num_envs`` envs of one category.
+class DexArtVec(SerialWorld):
+    """``num_envs`` envs of one category (a :class:`~lotus.envs.serial.SerialWorld`).
 
     Args:
         num_envs: batch size.
@@ -86,26 +79,22 @@ class DexArtVec:
     """
 
     metadata = METADATA
+    best_step = lab.GRASP_BONUS + lab.PROGRESS_WEIGHT  # the grasp stage at full progress
 
     def __init__(self, num_envs: int, render_mode: str | None = None, *,
                  category: str = "toilet", objects: str = "seen", instance: int | None = None,
                  episode_length: int = EPISODE_LENGTH, dense_reward: float = 1.0,
                  success_bonus: bool = True) -> None:
-        check_num_envs(num_envs)
-        check_render_mode(render_mode, METADATA["render_modes"])
+        super().__init__(num_envs, render_mode, episode_length=episode_length,
+                         dense_reward=dense_reward, success_bonus=success_bonus)
         if category not in CATEGORIES:
             raise ValueError(f"unknown category {category!r}; known: {', '.join(CATEGORIES)}")
         self.instances: tuple[ObjectInstance, ...] = instances(category, objects)
         if instance is not None and not 0 <= instance < len(self.instances):
             raise ValueError(f"instance must be in [0, {len(self.instances)}), got {instance}")
-        self.num_envs = num_envs
-        self.render_mode = render_mode
         self.category = category
         self.objects = objects
         self.instance = instance
-        self.episode_length = int(episode_length)
-        self.dense_weight = float(dense_reward)
-        self.success_bonus = bool(success_bonus)
         self.propositions: tuple[str, ...] = lab.propositions(category)
         self.label_sets: tuple[frozenset[str], ...] = lab.label_sets(category)
 
@@ -124,12 +113,10 @@ class DexArtVec:
         self.single_action_space = spaces.Box(-1.0, 1.0, (model.nu,), dtype=np.float32)
 
         n = num_envs
-        self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
         self.current = np.full(n, -1, dtype=np.int64)  # instance index each env runs
         self.models: list[mujoco.MjModel] = [model] * n
         self.index: list[SceneIndex] = [scene_model(self.instances[instance or 0])[1]] * n
         self.datas: list[mujoco.MjData] = [mujoco.MjData(model) for _ in range(n)]
-        self.steps = np.zeros(n, dtype=np.int64)
         self.obs = np.zeros((n, OBS_SIZE), dtype=np.float32)
         # What the labels and R̃ are computed from (kept for tests and diagnostics).
         self.distance = np.zeros(n)
@@ -138,66 +125,46 @@ class DexArtVec:
         self.arm_contact = np.zeros(n, dtype=bool)
         self.speed_sq = np.zeros(n)
         self.labels = np.zeros(n, dtype=np.int64)
-        self._never = read_only_zeros(n, bool)
         self._renderer: mujoco.Renderer | None = None
         self._velocity = np.zeros(6)
 
-    # ------------------------------------------------------------------ BatchedWorld
+    # ------------------------------------------------------------------ SerialWorld
 
-    def reset_envs(self, index: np.ndarray | Sequence[int],
-                   seeds: Sequence[int | None] | None = None) -> None:
-        """Start new episodes in envs ``index``; ``seeds`` (one per index) re-seeds them first."""
-        index = reseed(self.rngs, index, seeds)
-        for i in index.tolist():
-            rng = self.rngs[i]
-            k = self.instance if self.instance is not None \
-                else int(rng.integers(len(self.instances)))
-            if k != self.current[i]:
-                model, idx = scene_model(self.instances[k])
-                self.models[i], self.index[i] = model, idx
-                self.datas[i] = mujoco.MjData(model)
-                self.current[i] = k
-            m, d, idx = self.models[i], self.datas[i], self.index[i]
-            mujoco.mj_resetData(m, d)
-            # Start at rest where a zero action holds the hand, jittered inside the joint ranges.
-            q = self._start_qpos + rng.uniform(-INIT_JITTER, INIT_JITTER, idx.hand_qpos.size)
-            lo, hi = m.jnt_range[idx.hand_joints].T
-            d.qpos[idx.hand_qpos] = np.clip(q, lo, hi)
-            d.ctrl[:] = self._ctrl_mean
-            mujoco.mj_forward(m, d)
-            self.steps[i] = 0
+    def _reset_env(self, i: int) -> None:
+        rng = self.rngs[i]
+        k = self.instance if self.instance is not None \
+            else int(rng.integers(len(self.instances)))
+        if k != self.current[i]:
+            model, idx = scene_model(self.instances[k])
+            self.models[i], self.index[i] = model, idx
+            self.datas[i] = mujoco.MjData(model)
+            self.current[i] = k
+        m, d, idx = self.models[i], self.datas[i], self.index[i]
+        mujoco.mj_resetData(m, d)
+        # Start at rest where a zero action holds the hand, jittered inside the joint ranges.
+        q = self._start_qpos + rng.uniform(-INIT_JITTER, INIT_JITTER, idx.hand_qpos.size)
+        lo, hi = m.jnt_range[idx.hand_joints].T
+        d.qpos[idx.hand_qpos] = np.clip(q, lo, hi)
+        d.ctrl[:] = self._ctrl_mean
+        mujoco.mj_forward(m, d)
+
+    def _after_reset(self, index: np.ndarray) -> None:
         self._measure(index)
 
-    def early_end_bonus(self, index: np.ndarray) -> np.ndarray:
-        """What ending envs ``index`` now forfeits: R̃'s best step (the grasp stage at full
-        progress, 1.2) times its weight for every step left; the task wrapper pays it on
-        success. Zeros with ``success_bonus=False``."""
-        if not self.success_bonus:
-            return np.zeros(len(index), dtype=np.float32)
-        return forfeited_reward(self.steps[index], self.episode_length,
-                                (lab.GRASP_BONUS + lab.PROGRESS_WEIGHT) * self.dense_weight)
-
-    def step_world(self, actions: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Advance every env one step (5 physics steps); ``(R̃, terminated, truncated, label
-        id)``, each ``[N]``. The terminated array is shared and read-only (always False)."""
+    def _step_envs(self, actions: np.ndarray) -> None:
+        """5 physics steps per env."""
         actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1),
                           -1.0, 1.0)
         ctrl = self._ctrl_mean + actions * self._ctrl_half
         for m, d, c in zip(self.models, self.datas, ctrl, strict=True):
             d.ctrl[:] = c
             mujoco.mj_step(m, d, FRAME_SKIP)
-        self.steps += 1
-        self._measure()
-        reward = self._dense_reward()
-        if self.dense_weight != 1.0:
-            reward = (reward * self.dense_weight).astype(np.float32)
-        truncated = self.steps >= self.episode_length
-        return reward, self._never, truncated, self.labels
 
-    def observe(self, index: np.ndarray | None = None) -> np.ndarray:
-        """float32 ``[N, 47]`` (see the module doc)."""
-        return observe_rows(self.obs, index)
+    def _measure_step(self) -> np.ndarray:
+        self._measure()
+        return self._dense_reward()
+
+    # ------------------------------------------------------------------ BatchedWorld
 
     def render(self, index: int = 0, caption: str = "") -> np.ndarray | None:
         """An RGB frame of env ``index`` from the scene's ``side`` camera (needs offscreen GL:
@@ -244,8 +211,8 @@ class DexArtVec:
         state = self.__dict__.copy()
         del state["models"], state["index"]
         state["_renderer"] = None  # a GL context does not pickle; the next render makes one
-        state["datas"] = [_integration_state(m, d) for m, d in zip(self.models, self.datas,
-                                                                    strict=True)]
+        state["datas"] = [integration_state(m, d) for m, d in zip(self.models, self.datas,
+                                                                   strict=True)]
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -256,7 +223,7 @@ class DexArtVec:
             k = int(self.current[i]) if self.current[i] >= 0 else (self.instance or 0)
             model, idx = scene_model(self.instances[k])
             data = mujoco.MjData(model)
-            mujoco.mj_setState(model, data, physics, _INTEGRATION)
+            restore_integration_state(model, data, physics)
             # The next mj_step recomputes the kinematics from this state, as it would have in
             # the pickled env; what the labels and R̃ read is kept in this object's arrays.
             self.models.append(model)
@@ -376,11 +343,3 @@ class DexArtMultiVec(DexArtVec):
         self.reached |= self.distance <= lab.APPROACH_DISTANCE
         return lab.multi_reward(self.distance, self.reached, self.arm_contact, self.speed_sq)
 
-
-_INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
-
-
-def _integration_state(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
-    state = np.empty(mujoco.mj_stateSize(model, _INTEGRATION))
-    mujoco.mj_getState(model, data, state, _INTEGRATION)
-    return state

@@ -45,14 +45,7 @@ from lotus.envs.robosuite import labels as lab
 from lotus.envs.robosuite.fast_control import FastControl
 from lotus.envs.robosuite.snapshot import restore, snapshot
 from lotus.envs.robosuite.suite import import_robosuite
-from lotus.envs.worlds import (
-    check_num_envs,
-    check_render_mode,
-    forfeited_reward,
-    observe_rows,
-    read_only_zeros,
-    reseed,
-)
+from lotus.envs.serial import SerialWorld
 
 METADATA: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 20}
 CAMERA = "frontview"  # robosuite's camera in front of the table, the whole arm in view
@@ -88,8 +81,8 @@ def make_suite_env(task: str, *, control_freq: float = 20, **kwargs: Any) -> Any
     return suite.make(info.env_class, **options)
 
 
-class RobosuiteVec:
-    """``num_envs`` envs of one robosuite task.
+class RobosuiteVec(SerialWorld):
+    """``num_envs`` envs of one robosuite task (a :class:`~lotus.envs.serial.SerialWorld`).
 
     Args:
         num_envs: batch size.
@@ -107,6 +100,7 @@ class RobosuiteVec:
     """
 
     metadata = METADATA
+    best_step = 1.0  # robosuite's reward is at most 1 at reward_scale=1
 
     def __init__(self, num_envs: int, render_mode: str | None = None, *,
                  manipulation: str = "stack",
@@ -114,15 +108,10 @@ class RobosuiteVec:
                  control_freq: float = 20, success_bonus: bool = True,
                  fast_control: bool = True,
                  suite_options: dict[str, Any] | None = None) -> None:
-        check_num_envs(num_envs)
-        check_render_mode(render_mode, METADATA["render_modes"])
+        super().__init__(num_envs, render_mode, episode_length=episode_length,
+                         dense_reward=dense_reward, success_bonus=success_bonus)
         info = lab.task_info(manipulation)
-        self.num_envs = num_envs
-        self.render_mode = render_mode
         self.manipulation = manipulation
-        self.episode_length = int(episode_length)
-        self.dense_weight = float(dense_reward)
-        self.success_bonus = bool(success_bonus)
         self.propositions: tuple[str, ...] = info.propositions
         self.label_sets: tuple[frozenset[str], ...] = lab.label_sets(manipulation)
         self._labelling = info.labelling
@@ -140,61 +129,45 @@ class RobosuiteVec:
         self.single_action_space = spaces.Box(-1.0, 1.0, (low.size,), dtype=np.float32)
         self._action_low, self._action_high = low, high
         n = num_envs
-        self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(n)]
-        self.steps = np.zeros(n, dtype=np.int64)
         self.obs = np.zeros((n, size), dtype=np.float32)
         self.reward = np.zeros(n, dtype=np.float32)  # robosuite's dense reward of the last step
         self.labels = np.zeros(n, dtype=np.int64)
-        self._never = read_only_zeros(n, bool)
         self._renderer: Any = None
 
-    # ------------------------------------------------------------------ BatchedWorld
+    # ------------------------------------------------------------------ SerialWorld
 
-    def reset_envs(self, index: np.ndarray | Sequence[int],
-                   seeds: Sequence[int | None] | None = None) -> None:
-        """Start new episodes in envs ``index``; ``seeds`` (one per index) re-seeds them first."""
-        index = reseed(self.rngs, index, seeds)
+    def _reset_env(self, i: int) -> None:
+        env = self.envs[i]
+        env.rng = self.rngs[i]
+        _seed_samplers(env.placement_initializer, self.rngs[i])
+        obs = env.reset()
+        if self._settle_steps:
+            hold = np.zeros(env.action_dim)
+            hold[-1] = -1.0  # gripper open
+            for _ in range(self._settle_steps):
+                obs, *_ = env.step(hold)
+        self._store(i, obs)
+        self.reward[i] = 0.0
+
+    def _after_reset(self, index: np.ndarray) -> None:
         labels = self.labels.copy()  # a new array: the task env may still hold the old one
         for i in index.tolist():
-            env = self.envs[i]
-            env.rng = self.rngs[i]
-            _seed_samplers(env.placement_initializer, self.rngs[i])
-            obs = env.reset()
-            if self._settle_steps:
-                hold = np.zeros(env.action_dim)
-                hold[-1] = -1.0  # gripper open
-                for _ in range(self._settle_steps):
-                    obs, *_ = env.step(hold)
-            self._store(i, obs)
-            self.steps[i] = 0
-            self.reward[i] = 0.0
-            labels[i] = lab.label_id(self._labelling(env))
+            labels[i] = lab.label_id(self._labelling(self.envs[i]))
         self.labels = labels
 
-    def early_end_bonus(self, index: np.ndarray) -> np.ndarray:
-        """What ending envs ``index`` now forfeits: R̃'s best step (robosuite's reward is at most 1
-        at ``reward_scale=1``) times its weight for every step left; the task wrapper pays it on
-        success. Zeros with ``success_bonus=False``."""
-        if not self.success_bonus:
-            return np.zeros(len(index), dtype=np.float32)
-        return forfeited_reward(self.steps[index], self.episode_length, self.dense_weight)
-
-    def step_world(self, actions: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Advance every env one control step; ``(R̃, terminated, truncated, label id)``, each
-        ``[N]``. The terminated array is shared and read-only (always False)."""
+    def _step_envs(self, actions: np.ndarray) -> None:
+        """One control step per env."""
         actions = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1),
                           self._action_low, self._action_high)
         labels = np.empty(self.num_envs, dtype=np.int64)
         reward = np.empty(self.num_envs, dtype=np.float32)
         for i in range(self.num_envs):
             reward[i], labels[i] = self._advance(i, actions[i])
-        self.steps += 1
         self.reward = reward
         self.labels = labels
-        if self.dense_weight != 1.0:
-            reward = (reward * self.dense_weight).astype(np.float32)
-        return reward, self._never, self.steps >= self.episode_length, labels
+
+    def _measure_step(self) -> np.ndarray:
+        return self.reward  # _step_envs measured each env as it stepped it
 
     def step_env(self, i: int, action: np.ndarray) -> tuple[float, int]:
         """Advance env ``i`` alone one control step (the primitives' sub-steps); its raw R̃ and
@@ -225,10 +198,6 @@ class RobosuiteVec:
         site = env.robots[0].eef_site_id["right"]
         return (np.array(env.sim.data.site_xpos[site]),
                 np.array(env.sim.data.site_xmat[site]).reshape(3, 3))
-
-    def observe(self, index: np.ndarray | None = None) -> np.ndarray:
-        """float32 ``[N, D]`` (see the module doc)."""
-        return observe_rows(self.obs, index)
 
     def render(self, index: int = 0, caption: str = "") -> np.ndarray | None:
         """An RGB frame of env ``index`` from robosuite's ``frontview`` camera, drawn by MuJoCo's
@@ -264,10 +233,6 @@ class RobosuiteVec:
 
     def _store(self, i: int, obs: dict[str, np.ndarray]) -> None:
         self.obs[i] = np.concatenate([np.ravel(obs[k]) for k in _OBS_KEYS])
-
-    def label(self, i: int) -> frozenset[str]:
-        """The propositions true now in env ``i``."""
-        return self.label_sets[int(self.labels[i])]
 
     def object_pose(self, i: int, name: str) -> np.ndarray:
         """Position and (wxyz) orientation of env ``i``'s free object ``name`` (e.g. ``cubeA``,

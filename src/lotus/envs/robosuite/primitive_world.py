@@ -28,12 +28,14 @@ the sum) for every call left, DexArt's early-success bonus (``success_bonus=Fals
 **Labels at every control step.** A proposition may hold only in the middle of a call (the cube
 grasped while a release opens the fingers, an object pushed through a region). A task env that
 poses a task on this world (:class:`~lotus.envs.robosuite.primitive_task.PrimitiveVecTaskEnv`,
-:class:`~lotus.envs.robosuite.primitive_task.PrimitiveTaskWrapper`) sets :attr:`substep_hook`:
-after every control step but a call's last, the world hands it the label and the hook progresses
-the env's formula with it, unless that progression would decide the task (TRUE or FALSE); then
-the call stops there, and that label is the step's label, which the task env progresses as
-usual. So the formula is progressed with every control step's label in turn, exactly as the
-low-level TL-MDP would be, and eq. 1's r_φ is paid once, on the step that decides the task.
+:class:`~lotus.envs.robosuite.primitive_task.PrimitiveTaskWrapper`) builds the world with its
+``substep_hook`` (a constructor argument: the task env makes its own world, so the hook is never
+set onto a world afterwards): after every control step but a call's last, the world hands it
+the label and the hook progresses the env's formula with it, unless that progression would
+decide the task (TRUE or FALSE); then the call stops there, and that label is the step's label,
+which the task env progresses as usual. So the formula is progressed with every control step's
+label in turn, exactly as the low-level TL-MDP would be, and eq. 1's r_φ is paid once, on the
+step that decides the task.
 Without a hook (no task), the world labels only the last control step.
 """
 
@@ -48,7 +50,7 @@ from gymnasium import spaces
 from lotus.envs.robosuite import affordance as aff
 from lotus.envs.robosuite import primitives as prim
 from lotus.envs.robosuite.manipulation_vec import METADATA, RobosuiteVec
-from lotus.envs.worlds import forfeited_reward, read_only_zeros
+from lotus.envs.serial import SerialWorld
 
 PRIMITIVE_EPISODE_LENGTH = 150  # primitive calls (MAPLE's)
 CALL_REWARDS = ("mean", "sum")  # how a call's R̃ comes from its control steps' rewards
@@ -58,8 +60,10 @@ CALL_REWARDS = ("mean", "sum")  # how a call's R̃ comes from its control steps'
 SubstepHook = Callable[[int, int], bool]
 
 
-class PrimitiveWorld:
-    """``num_envs`` robosuite envs of one task, driven by behaviour primitives.
+class PrimitiveWorld(SerialWorld):
+    """``num_envs`` robosuite envs of one task, driven by behaviour primitives (a
+    :class:`~lotus.envs.serial.SerialWorld` over a :class:`RobosuiteVec`, whose generators,
+    labels and observations it shares).
 
     Args:
         num_envs, render_mode, manipulation, control_freq, suite_options: as
@@ -78,6 +82,8 @@ class PrimitiveWorld:
             number, or one per axis) within which its point counts as afforded; MAPLE's by
             default (0.06, grasp 0.03, push 0.12 / 0.12 / 0.04).
         affordance_tanh: the dense affordance's slope beyond the radius (MAPLE: 10 per m).
+        substep_hook: called after every control step but a call's last (see the module doc);
+            None labels only a call's last control step.
     """
 
     metadata = METADATA
@@ -90,6 +96,7 @@ class PrimitiveWorld:
                  affordance_scale: float = aff.AFFORDANCE_SCALE,
                  affordance_thresholds: dict[str, Any] | None = None,
                  affordance_tanh: float = aff.AFFORDANCE_TANH,
+                 substep_hook: SubstepHook | None = None,
                  **world: Any) -> None:
         if "episode_length" in world:
             raise ValueError("with action_space='primitives' an episode counts primitive "
@@ -109,14 +116,13 @@ class PrimitiveWorld:
         # The bonus is this world's (per call left); the inner world's would count control steps.
         self.inner = RobosuiteVec(num_envs, render_mode, episode_length=np.iinfo(np.int64).max,
                                   success_bonus=False, **world)
+        # The inner world's generator list itself: re-seeding either reaches the robosuite envs.
+        super().__init__(num_envs, render_mode, episode_length=primitive_episode_length,
+                         dense_reward=dense_reward, success_bonus=success_bonus,
+                         rngs=self.inner.rngs)
         self.config = primitive_config or prim.PrimitiveConfig()
-        self.num_envs = num_envs
-        self.render_mode = render_mode
         self.manipulation = self.inner.manipulation
-        self.episode_length = int(primitive_episode_length)
-        self.dense_weight = float(dense_reward)
         self.call_reward = call_reward
-        self.success_bonus = bool(success_bonus)
         self.affordance_scale = float(affordance_scale)
         self.affordance_tanh = float(affordance_tanh)
         self.affordance_thresholds = aff.thresholds_for(self.manipulation, affordance_thresholds)
@@ -125,9 +131,8 @@ class PrimitiveWorld:
         self.single_observation_space = self.inner.single_observation_space
         self.single_action_space = spaces.Box(-1.0, 1.0, (prim.action_size(),),
                                               dtype=np.float32)
-        self.substep_hook: SubstepHook | None = None
-        n = num_envs
-        self.steps = np.zeros(n, dtype=np.int64)  # primitive calls this episode
+        self.substep_hook = substep_hook
+        n = num_envs  # self.steps counts primitive calls this episode
         self.substeps = np.zeros(n, dtype=np.int64)  # control steps this episode
         self.reward = np.zeros(n, dtype=np.float32)  # raw R̃ of the last call (mean or sum)
         self.affordance = np.ones(n, dtype=np.float32)  # the last call's affordance, in [0, 1]
@@ -137,21 +142,22 @@ class PrimitiveWorld:
         self.last_substep_labels: list[list[int]] = [[] for _ in range(n)]
         self._gripper = np.full(n, -1.0)  # the gripper command the next call keeps
         self._home = np.tile(np.eye(3), (n, 1, 1))  # start orientation (grasp / push yaw 0)
-        self._never = read_only_zeros(n, bool)
 
     @property
-    def labels(self) -> np.ndarray:
+    def labels(self) -> np.ndarray:  # type: ignore[override]
+        """The inner world's (it labels every control step)."""
         return self.inner.labels
+
+    @property
+    def best_step(self) -> float:  # type: ignore[override]
+        """The best R̃ a call could pay: robosuite's per-step reward is at most 1, so 1 for the
+        mean, the longest step limit for the sum."""
+        return 1.0 if self.call_reward == "mean" else float(max(self.config.max_substeps.values()))
 
     @property
     def envs(self) -> list[Any]:
         """The robosuite envs (the inner world's)."""
         return self.inner.envs
-
-    @property
-    def rngs(self) -> list[np.random.Generator]:
-        """The inner world's generators (the same list: re-seeding reaches the robosuite envs)."""
-        return self.inner.rngs
 
     # ------------------------------------------------------------------ BatchedWorld
 
@@ -167,20 +173,18 @@ class PrimitiveWorld:
             # last_primitive / last_substep_labels stay: they describe the call that ended
             # the episode, and the task env resets a finished env in that same step.
 
-    def early_end_bonus(self, index: np.ndarray) -> np.ndarray:
-        """What ending envs ``index`` now forfeits: the best R̃ a call could pay (robosuite's
-        per-step reward is at most 1: 1 for the mean, the longest step limit for the sum) times
-        the weight, for every call left; the task env pays it on success. Zeros with
-        ``success_bonus=False``."""
-        if not self.success_bonus:
-            return np.zeros(len(index), dtype=np.float32)
-        best = 1.0 if self.call_reward == "mean" else float(max(self.config.max_substeps.values()))
-        return forfeited_reward(self.steps[index], self.episode_length, best * self.dense_weight)
-
     def step_world(self, actions: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """One primitive call in every env (serially); ``(R̃, terminated, truncated, label
-        id)``, each ``[N]``."""
+        """One primitive call in every env (serially); ``(R̃ × weight − the affordance
+        penalty, terminated, truncated, label id)``, each ``[N]``."""
+        reward, never, truncated, labels = super().step_world(actions)
+        if self.affordance_scale:
+            reward = (reward - self.affordance_scale * (1.0 - self.affordance)).astype(np.float32)
+        return reward, never, truncated, labels
+
+    def _step_envs(self, actions: np.ndarray) -> None:
+        """One primitive call per env; the raw R̃ into ``reward``, the affordances into
+        ``affordance``."""
         actions = np.asarray(actions, dtype=np.float64)
         if actions.shape != (self.num_envs, prim.action_size()):
             raise ValueError(f"expected primitive actions of shape "
@@ -192,14 +196,11 @@ class PrimitiveWorld:
             if self.affordance_scale:  # where the objects are when the call starts (MAPLE)
                 afforded[i] = self.call_affordance(i, name, params)
             reward[i] = self._call(i, name, params)
-        self.steps += 1
         self.reward = reward
         self.affordance = afforded
-        if self.dense_weight != 1.0:
-            reward = (reward * self.dense_weight).astype(np.float32)
-        if self.affordance_scale:
-            reward = (reward - self.affordance_scale * (1.0 - afforded)).astype(np.float32)
-        return reward, self._never, self.steps >= self.episode_length, self.inner.labels
+
+    def _measure_step(self) -> np.ndarray:
+        return self.reward  # the inner world labelled and observed every control step
 
     def call_affordance(self, i: int, name: str, params: np.ndarray) -> float:
         """MAPLE's affordance of calling ``name`` with ``params`` in env ``i`` now: 1 for a
@@ -262,3 +263,8 @@ class PrimitiveWorld:
 
     def close(self) -> None:
         self.inner.close()
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # Checkpoints from before SerialWorld read the generators through a property.
+        state.setdefault("rngs", state["inner"].rngs)
+        self.__dict__.update(state)

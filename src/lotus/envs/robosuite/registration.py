@@ -55,16 +55,18 @@ def make_robosuite_task(manipulation: str, task: TaskSpec | None = None, *,
     """One TL-MDP of robosuite task ``manipulation``; ``world`` goes to :class:`RobosuiteEnv`
     (``action_space="osc"``) or :class:`PrimitiveRobosuiteEnv` (``"primitives"``)."""
     from lotus.envs.robosuite.labels import default_task
-    from lotus.envs.robosuite.manipulation_env import PrimitiveRobosuiteEnv, RobosuiteEnv
+    from lotus.envs.robosuite.manipulation_env import RobosuiteEnv
     from lotus.envs.robosuite.primitive_task import PrimitiveTaskWrapper
     from lotus.envs.task_wrapper import TaskWrapper
 
     primitives = _check_action_space(action_space)
-    env_type = PrimitiveRobosuiteEnv if primitives else RobosuiteEnv
-    wrapper = PrimitiveTaskWrapper if primitives else TaskWrapper
-    env = env_type(render_mode, manipulation=manipulation, **world)
-    return wrapper(env, task or default_task(manipulation), task_reward=task_reward,
-                   timeout_terminal=timeout_terminal)
+    task = task or default_task(manipulation)
+    wrapper = {"task_reward": task_reward, "timeout_terminal": timeout_terminal}
+    if primitives:  # the wrapper builds its env, passing it its hook
+        return PrimitiveTaskWrapper(task, render_mode, wrapper=wrapper,
+                                    manipulation=manipulation, **world)
+    return TaskWrapper(RobosuiteEnv(render_mode, manipulation=manipulation, **world), task,
+                       **wrapper)
 
 
 def make_robosuite_task_vec(manipulation: str, num_envs: int = 4, task: TaskSpec | None = None,
@@ -77,15 +79,16 @@ def make_robosuite_task_vec(manipulation: str, num_envs: int = 4, task: TaskSpec
     from lotus.envs.robosuite.labels import default_task
     from lotus.envs.robosuite.manipulation_vec import RobosuiteVec
     from lotus.envs.robosuite.primitive_task import PrimitiveVecTaskEnv
-    from lotus.envs.robosuite.primitive_world import PrimitiveWorld
     from lotus.envs.vec_task import VecTaskEnv
 
     primitives = _check_action_space(action_space)
-    world_type = PrimitiveWorld if primitives else RobosuiteVec
-    task_env = PrimitiveVecTaskEnv if primitives else VecTaskEnv
-    vec = world_type(num_envs, render_mode, manipulation=manipulation, **world)
-    return task_env(vec, task or default_task(manipulation), task_reward=task_reward,
-                    timeout_terminal=timeout_terminal)
+    task = task or default_task(manipulation)
+    task_env = {"task_reward": task_reward, "timeout_terminal": timeout_terminal}
+    if primitives:  # the task env builds its world, passing it its hook
+        return PrimitiveVecTaskEnv(num_envs, task, render_mode, task_env=task_env,
+                                   manipulation=manipulation, **world)
+    vec = RobosuiteVec(num_envs, render_mode, manipulation=manipulation, **world)
+    return VecTaskEnv(vec, task, **task_env)
 
 
 # One pair of named functions per task, so that entry points are "module:function" strings.
