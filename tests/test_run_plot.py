@@ -9,7 +9,13 @@ import pytest
 from lotus.cli import main
 from lotus.experiments.config import Config
 from lotus.experiments.logger import read_csv
-from lotus.experiments.report.run_plot import comparison_scale, panels_of, x_values
+from lotus.experiments.report.run_plot import (
+    comparison_scale,
+    panels_of,
+    run_label,
+    run_rows,
+    x_values,
+)
 from lotus.experiments.train import train
 
 
@@ -70,6 +76,22 @@ def test_runs_are_compared_on_chosen_columns_and_bad_columns_are_named(lotus_run
     with pytest.raises(SystemExit):
         main(["plot", str(lotus_run), str(lotus_run)])  # two runs, no --columns
     assert "comparing runs needs --columns and --out" in capsys.readouterr().err
+
+
+def test_a_progress_csv_file_plots_like_its_run_folder(lotus_run, tmp_path, capsys):
+    """A log kept without its run (results/learning-check/*.csv) is drawn from the file."""
+    import shutil
+
+    kept = tmp_path / "kept-s1.csv"
+    shutil.copy(lotus_run / "progress.csv", kept)
+    assert main(["plot", str(kept)]) == 0
+    assert (tmp_path / "kept-s1-curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    out = tmp_path / "cmp.png"
+    assert main(["plot", str(kept), str(lotus_run), "--columns", "success_rate",
+                 "--out", str(out)]) == 0
+    assert out.stat().st_size > 10_000
+    assert run_label(kept) == "kept-s1" and run_label(lotus_run) == lotus_run.name
+    assert run_rows(kept) == run_rows(lotus_run)
 
 
 def test_a_compared_critic_value_below_zero_gets_a_symlog_axis_not_a_log_one():

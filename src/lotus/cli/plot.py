@@ -12,7 +12,8 @@ def plot_main(argv: Sequence[str]) -> int:
 
     p = argparse.ArgumentParser(prog="lotus plot",
                                 description="a run's curves, or several runs compared")
-    p.add_argument("run_dirs", nargs="+", metavar="run_dir", help="run folders (with progress.csv)")
+    p.add_argument("run_dirs", nargs="+", metavar="run_dir",
+                   help="run folders (with progress.csv), or progress CSV files")
     p.add_argument("--columns", default=None,
                    help="comma list of progress.csv columns: compare the runs on these")
     p.add_argument("--labels", default=None, help="comma list, one per run (default: folder names)")

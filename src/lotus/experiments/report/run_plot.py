@@ -1,6 +1,7 @@
 """One run's training curves in one figure: what a run's progress.csv says, to look at before
 trusting a result (``lotus plot RUN``); or several runs side by side, one panel per column
-(``lotus plot RUN RUN ... --columns success_rate,psi_norm``).
+(``lotus plot RUN RUN ... --columns success_rate,psi_norm``). A run is a run folder or a
+progress.csv file itself (a log kept without its run, as results/learning-check/ keeps them).
 
 Panels against frames: the episode statistics (success rate, return), every loss column, SAC's
 Q values, every gradient norm (log scale), and the learned scales (the action entropy, SAC's
@@ -52,11 +53,24 @@ def series(rows: list[dict[str, float]], xs: list[float],
     return [at for at, _ in kept], [v for _, v in kept]
 
 
+def progress_path(run: str | Path) -> Path:
+    """The progress CSV of ``run``: the file itself when ``run`` is a ``.csv`` file, else the
+    folder's progress.csv."""
+    run = Path(run)
+    return run if run.suffix == ".csv" and run.is_file() else run / "progress.csv"
+
+
+def run_label(run: str | Path) -> str:
+    """What a run is called in a legend by default: its folder's name, or a CSV file's stem."""
+    run = Path(run)
+    return run.stem if run.suffix == ".csv" else run.name
+
+
 def run_rows(run_dir: str | Path) -> list[dict[str, float]]:
-    """The rows of a run's progress.csv; a folder without one, or one with no rows, is a
-    ``FileNotFoundError`` / ``ValueError`` naming it."""
+    """The rows of a run's progress.csv (``run_dir`` a run folder or the CSV file); a folder
+    without one, or one with no rows, is a ``FileNotFoundError`` / ``ValueError`` naming it."""
     run_dir = Path(run_dir)
-    path = run_dir / "progress.csv"
+    path = progress_path(run_dir)
     if not path.is_file():
         raise FileNotFoundError(f"lotus plot: no progress.csv in {run_dir} (is it a run folder?)")
     rows = read_csv(path)
@@ -75,7 +89,8 @@ def _pyplot():
 
 
 def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
-    """Write the run's curves to ``out`` (default ``<run_dir>/curves.png``) and return its path."""
+    """Write the run's curves to ``out`` (default ``<run_dir>/curves.png``, or
+    ``<stem>-curves.png`` beside a CSV file) and return its path."""
     from matplotlib.ticker import EngFormatter
 
     plt = _pyplot()
@@ -97,7 +112,11 @@ def plot_run(run_dir: str | Path, out: str | Path | None = None) -> Path:
     axes[-1, 0].xaxis.set_major_formatter(EngFormatter())
     fig.suptitle(str(run_dir), fontsize=10)
     fig.tight_layout()
-    out = Path(out) if out is not None else run_dir / "curves.png"
+    if out is None:
+        csv_file = progress_path(run_dir) == run_dir
+        out = run_dir.with_name(f"{run_dir.stem}-curves.png") if csv_file \
+            else run_dir / "curves.png"
+    out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)
     plt.close(fig)
@@ -138,7 +157,7 @@ def x_values(rows: list[dict[str, float]], x: str) -> list[float]:
 def plot_runs(run_dirs: list[str | Path], columns: list[str], out: str | Path,
               labels: list[str] | None = None, x: str = "frames") -> Path:
     """Several runs on shared axes, one panel per column against ``x`` (frames, or episodes:
-    :func:`x_values`); ``labels`` default to the folder names. A column no run logs is a
+    :func:`x_values`); ``labels`` default to :func:`run_label`. A column no run logs is a
     ``ValueError`` naming the columns there are."""
     from matplotlib.ticker import EngFormatter
 
@@ -146,7 +165,7 @@ def plot_runs(run_dirs: list[str | Path], columns: list[str], out: str | Path,
         raise ValueError(f"lotus plot: the x axis is one of {list(X_AXES)}, got {x!r}")
     if not run_dirs or not columns:
         raise ValueError("lotus plot: comparing runs needs at least one run and one column")
-    labels = labels or [Path(d).name for d in run_dirs]
+    labels = labels or [run_label(d) for d in run_dirs]
     if len(labels) != len(run_dirs):
         raise ValueError(f"lotus plot: {len(labels)} labels for {len(run_dirs)} runs")
     data = [run_rows(d) for d in run_dirs]
