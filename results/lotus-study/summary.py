@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -55,8 +56,11 @@ def first_frames(run: Path, level: float) -> float | None:
 
 
 def final_success(run: Path) -> float:
+    """The last logged success rate: a last row whose update finished no episode has an empty
+    cell (its window would be the row before's), so the last non-empty one; NaN if none."""
     with (run / "progress.csv").open(newline="") as f:
-        return float(list(csv.DictReader(f))[-1]["success_rate"])
+        cells = [row["success_rate"] for row in csv.DictReader(f) if row["success_rate"]]
+    return float(cells[-1]) if cells else math.nan
 
 
 def frames_cell(values: list[float | None]) -> str:

@@ -10,17 +10,19 @@
   LOTUS, RGTN and DeepLTL ZoneEnv run at the frames the section names.
 
 Runs still training are left out (the report's `load_sweeps` decides which are finished).
+An empty cell (an update that finished no episode: progress.csv leaves its episode statistics
+blank) is NaN and left out of every mean, minimum and maximum.
 """
 
 from __future__ import annotations
 
-import csv
 from fnmatch import fnmatchcase
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from lotus.experiments.logger import read_csv
 from lotus.experiments.report.collect import load_sweeps
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -29,8 +31,13 @@ LETTERWORLD = ROOT / "results/lotus-onpolicy/study-1m/runs"
 
 
 def column(run: Path, name: str) -> np.ndarray:
-    with open(run / "progress.csv", newline="") as f:
-        return np.array([float(r[name]) for r in csv.DictReader(f)])
+    """One progress.csv column, NaN where its cell is empty."""
+    return np.array([r[name] for r in read_csv(run / "progress.csv")])
+
+
+def logged(values: np.ndarray) -> np.ndarray:
+    """The values that were logged (not NaN)."""
+    return values[~np.isnan(values)]
 
 
 def minibatches_per_update(run: Path) -> int:
@@ -42,7 +49,7 @@ def minibatches_per_update(run: Path) -> int:
 def success_before(run: Path, frames: float, window: int = 5) -> float:
     f, s = column(run, "frames"), column(run, "success_rate")
     end = int(np.searchsorted(f, frames))
-    return float(s[max(0, end - window):end].mean())
+    return float(np.nanmean(s[max(0, end - window):end]))
 
 
 def finished(done: list[Path], pattern: str) -> list[Path]:
@@ -55,21 +62,21 @@ def main() -> None:
     print("TLPG clip fraction, second half of each run: mean / min / max | 1 - 1/minibatches")
     for run in finished(done, "lotus-*") + sorted(LETTERWORLD.glob("lotus-*")):
         c = column(run, "tlpg_clipfrac")
-        c = c[len(c) // 2:]
+        c = logged(c[len(c) // 2:])
         n = minibatches_per_update(run)
         print(f"  {run.relative_to(ROOT)}: {c.mean():.4f} / {c.min():.5f} / {c.max():.5f} | "
               f"{1 - 1 / n:.5f} ({n} minibatches)")
     for run in finished(done, "lotus-*"):
         for name in ("task_std_mean", "psi_norm"):
-            v = column(run, name)
+            v = logged(column(run, name))
             print(f"{run.name} {name}: first {v[0]:.4g}, last {v[-1]:.4g}")
         for name in ("grad_norm", "grad_norm_1", "tlpg_grad_norm"):
-            v = column(run, name)
+            v = logged(column(run, name))
             print(f"{run.name} {name}: {v.min():.3g} to {v.max():.3g}")
         for name in ("psi_norm", "success_rate"):
             bins = np.array_split(column(run, name), 11)  # 2M frames a bin
             print(f"{run.name} {name}, means per 2M frames: "
-                  + " ".join(f"{b.mean():.2f}" for b in bins))
+                  + " ".join(f"{np.nanmean(b):.2f}" for b in bins))
     print("training success, mean of the 5 logged updates before the frame count")
     for family, at in (("avoidance", (8e6, 14e6, 20e6)), ("partially_ordered", (12.5e6, 22e6))):
         runs = [r for e in ("lotus", "rgtn", "deepltl") for r in finished(done, f"{e}-{family}-s*")]

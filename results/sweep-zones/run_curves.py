@@ -4,16 +4,20 @@ variance, training success) as first-quarter mean, last-quarter mean, max and mi
 quantity that grows without bound shows.
 
     .venv/bin/python results/sweep-zones/run_curves.py RUN_DIR [...]
+
+An empty cell (``success_rate`` of an update that finished no episode) is left out of the
+statistics.
 """
 
 from __future__ import annotations
 
-import csv
 import json
 import sys
 from pathlib import Path
 
 import numpy as np
+
+from lotus.experiments.logger import read_csv
 
 CURVES = ("value_loss", "policy_loss", "grad_norm", "entropy", "approx_kl",
           "explained_variance", "success_rate")
@@ -27,13 +31,13 @@ def main() -> None:
         print("  eval (success, return): " + ", ".join(
             f"{split} {e['success_rate']:.2f} / {e['return']['mean']:.2f}"
             for split, e in record.get("eval", {}).items()))
-        with open(run / "progress.csv", newline="") as f:
-            rows = list(csv.DictReader(f))
+        rows = read_csv(run / "progress.csv")
         quarter = max(1, len(rows) // 4)
         for name in CURVES:
-            v = np.array([float(r[name]) for r in rows])
-            print(f"  {name:20s} first quarter {v[:quarter].mean():.4g}, last quarter "
-                  f"{v[-quarter:].mean():.4g}, max {v.max():.4g}, min {v.min():.4g}")
+            v = np.array([r[name] for r in rows])
+            print(f"  {name:20s} first quarter {np.nanmean(v[:quarter]):.4g}, last quarter "
+                  f"{np.nanmean(v[-quarter:]):.4g}, max {np.nanmax(v):.4g}, "
+                  f"min {np.nanmin(v):.4g}")
 
 
 if __name__ == "__main__":

@@ -8,15 +8,17 @@ rate averaged over the last 10 logged updates, the first frames at which it reac
 i.i.d. evaluation success and return (100 episodes). The seed band below the table is the same
 training-success figure at the same frames for the three default-LOTUS seeds of the 1M runs
 (results/sweep-letterworld-1m), so a variant's difference can be read against seed-to-seed spread.
+An update that finished no episode has an empty success cell; it is left out of the mean.
 """
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 
 import numpy as np
+
+from lotus.experiments.logger import read_csv
 
 ROOT = Path(__file__).resolve().parents[3]
 SCREEN = ROOT / "results/lotus-study/sensitivity/runs"
@@ -30,11 +32,11 @@ WHAT = {"ref": "defaults", "sigret": "tlpg_signal=return", "sigadv": "tlpg_signa
 
 
 def training(run: Path) -> tuple[float, float | None]:
-    rows = [r for r in csv.DictReader((run / "progress.csv").open(newline=""))
-            if int(r["frames"]) <= FRAMES]
-    last = [float(r["success_rate"]) for r in rows[-10:]]
-    first = next((int(r["frames"]) for r in rows if float(r["success_rate"]) >= 0.5), None)
-    return float(np.mean(last)), first
+    rows = [r for r in read_csv(run / "progress.csv") if r["frames"] <= FRAMES]
+    last = [r["success_rate"] for r in rows[-10:]]
+    # NaN >= 0.5 is False: an update with no finished episode never reaches the level.
+    first = next((int(r["frames"]) for r in rows if r["success_rate"] >= 0.5), None)
+    return float(np.nanmean(last)), first
 
 
 def main() -> None:
