@@ -203,6 +203,34 @@ def test_the_embedding_figure_is_drawn_for_the_rgcn_run(sweep, report):
         np.testing.assert_allclose(got, matrix, rtol=1e-5, atol=1e-6)  # the CSV keeps 6 digits
 
 
+def test_the_seed_table_shows_each_seeds_mean_return_beside_their_mean(sweep, report):
+    """seeds.md: what results/sweep-zones/seed_table.py wrote into docs/results.md by hand."""
+    text = (report / "seeds.md").read_text()
+    for method in ("none", "rgcn"):
+        means = [np.mean([e["return"] for e in episodes(sweep, method, split)])
+                 for split in SPLITS]
+        row = next(line for line in text.splitlines()
+                   if line.startswith(f"| {'No LTL' if method == 'none' else 'R-GCN'} |"))
+        row = row.replace("**", "")  # the best of a column is bold
+        for mean in means:  # one seed: the mean over seeds is that seed's own
+            assert f"{mean:.2f} ({mean:.2f})" in row
+        assert row.endswith("| 1 |")
+    assert "](seeds.md)" in (report / "report.md").read_text()
+
+
+def test_the_seed_table_bolds_the_best_mean_and_puts_the_paper_last():
+    def row(method: str, seeds: dict[int, float]) -> dict:
+        return {"env": "zones", "task_type": "avoidance", "method": method, "split": "iid",
+                "seed_means": seeds}
+
+    text = tables.seeds_markdown([row("rgtn", {1: 0.9, 2: 0.51}),
+                                  row("lotus", {1: 0.34, 2: 0.53, 3: 0.45})], paper=True)
+    lines = text.splitlines()
+    assert lines[2] == "| Method | i.i.d. | seeds | paper i.i.d. / Depth↑ / Conjuncts↑ |"
+    assert lines[4] == "| RGTN | **0.71** (0.90; 0.51) | 2 | 0.975 / 0.968 / 0.719 |"
+    assert lines[5] == "| LOTUS | 0.44 (0.34; 0.53; 0.45) | 3 | 1.000 / 1.000 / 0.743 |"
+
+
 def test_the_report_ties_it_together(report):
     text = (report / "report.md").read_text()
     for link in ("generalisation.csv", "significance.csv", "curves.png", "embeddings.png"):

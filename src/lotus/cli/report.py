@@ -1,7 +1,8 @@
 """``lotus report``: the paper's tables and figures from one or more sweep folders.
 
 Writes under ``--out`` (default ``<first sweep>/report``): ``report.md`` (everything, with links),
-``generalisation.md/.csv`` (Table III), ``significance.md/.csv`` (Tables V-VI), ``curves.png/.svg``
+``generalisation.md/.csv`` (Table III), ``seeds.md`` (Table III seed by seed),
+``significance.md/.csv`` (Tables V-VI), ``curves.png/.svg``
 (+ ``curves.csv``, Fig. 4), ``embeddings.png/.csv`` (Fig. 9), ``long.md/.csv`` (Table XIII) and a
 copy of ``cost.md`` (Tables XI-XII) when a cost folder is given or found at ``<sweep>/cost``,
 and ``software.md`` (the versions each table's runs ran on; a warning, printed too, where one
@@ -159,6 +160,14 @@ def report_main(argv: Sequence[str]) -> int:
                     f"Files: [generalisation.md](generalisation.md), "
                     f"[generalisation.csv](generalisation.csv)")
 
+    # 1a. The same table seed by seed (what docs/results.md's per-seed tables are)
+    seeds_md = tables.seeds_markdown(gen, paper=args.paper)
+    if seeds_md:
+        (out / "seeds.md").write_text(f"## Generalisation seed by seed\n\n{seeds_md}\n\n"
+                                      f"{SEEDS_NOTE}\n")
+        sections.append(f"## 1a. Generalisation seed by seed\n\n{seeds_md}\n\n{SEEDS_NOTE}"
+                        f"\n\nFile: [seeds.md](seeds.md)")
+
     # 1b. The manipulation table: success rate on seen and unseen objects
     success_md = tables.success_markdown(gen, paper=args.paper)
     if success_md:
@@ -261,6 +270,9 @@ GEN_NOTE = ("Mean ± std of the total return over the evaluation episodes of all
             "seed_mean_std (the sample std of the per-seed means); the long split has its own "
             "table (Table XIII).")
 
+
+SEEDS_NOTE = ("Total return: the mean over seeds of each seed's mean over its evaluation "
+              "episodes, each seed's in brackets (seed order); bold: the best mean of a column.")
 
 # Why a variant shows its encoder's number: the paper has one row per method, in its own setting.
 PAPER_NOTE = ("\"(paper)\": the paper's Table III, mean ± std of the total return over its "

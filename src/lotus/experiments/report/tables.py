@@ -88,6 +88,8 @@ def generalisation_rows(sweep: Sweep) -> list[dict[str, Any]]:
                     per_seed = [float(np.mean(v)) for v in successes.values()]
                     # The manipulation table's ± is over seeds (population std, as DexArt's).
                     row.update(**_stats(returns),
+                               # Each seed's mean return, in seed order (the per-seed table).
+                               seed_means={s: float(np.mean(returns[s])) for s in sorted(returns)},
                                success_rate=float(np.mean([x for v in successes.values()
                                                            for x in v])),
                                success_seed_std=float(np.std(per_seed)),
@@ -187,6 +189,51 @@ def generalisation_markdown(rows: list[dict[str, Any]], splits: tuple[str, ...] 
         if notes:
             text += "\n\n† Not evaluated (all or some seeds):\n\n" + "\n".join(notes)
         out.append(text)
+    return "\n\n".join(out)
+
+
+def seeds_markdown(rows: list[dict[str, Any]], paper: bool = False) -> str:
+    """Table III seed by seed: per env × task type, methods × splits (``long`` aside), each cell
+    the mean over seeds of each seed's mean return with every seed's value in brackets (seed
+    order), the best mean of a column in bold; ``paper``: a last column with the paper's numbers
+    of the paper's splits. With the same episodes per seed, the mean over seeds is the pooled
+    mean of :func:`generalisation_markdown`; the brackets show how far the seeds part."""
+    out = []
+    for env, task_type in dict.fromkeys((r["env"], r["task_type"]) for r in rows):
+        mine = [r for r in rows if r["env"] == env and r["task_type"] == task_type
+                and r.get("seed_means")]
+        cols = sorted({r["split"] for r in mine if r["split"] != "long"}, key=split_key)
+        if not cols:
+            continue
+        by = {(r["method"], r["split"]): r for r in mine}
+
+        def mean_over_seeds(r: dict[str, Any]) -> float:
+            return float(np.mean(list(r["seed_means"].values())))
+
+        best = {s: max(mean_over_seeds(r) for r in mine if r["split"] == s) for s in cols}
+        several = len({r["method"] for r in mine}) > 1
+        body = []
+        for method in order_methods(r["method"] for r in mine):
+            cells = []
+            for s in cols:
+                r = by.get((method, s))
+                if r is None:
+                    cells.append("–")
+                    continue
+                mean = mean_over_seeds(r)
+                shown = f"**{mean:.2f}**" if several and mean == best[s] else f"{mean:.2f}"
+                seeds = "; ".join(f"{v:.2f}" for v in r["seed_means"].values())
+                cells.append(f"{shown} ({seeds})")
+            counts = {len(by[method, s]["seed_means"]) for s in cols if (method, s) in by}
+            cells.append("/".join(str(n) for n in sorted(counts)))
+            if paper:
+                theirs = [paper_cell(env, task_type, method, s) for s in PAPER_SPLITS]
+                cells.append(" / ".join(f"{c[0]:.3f}" if c else "–" for c in theirs))
+            body.append([label(method), *cells])
+        header = ["Method", *(SPLIT_LABELS.get(s, s) for s in cols), "seeds"]
+        if paper:
+            header.append("paper " + " / ".join(SPLIT_LABELS[s] for s in PAPER_SPLITS))
+        out.append(f"### {group_title(env, task_type)}\n\n{markdown_table(header, body)}")
     return "\n\n".join(out)
 
 
