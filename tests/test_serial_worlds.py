@@ -180,6 +180,17 @@ def test_the_primitive_task_envs_build_their_world_with_their_hook() -> None:
     try:
         assert envs.world.substep_hook.__self__ is envs
         assert single.unwrapped.world.substep_hook.__self__ is single
+        # The world shares its inner world's generators: re-seeding either reaches robosuite.
+        world = envs.world
+        assert world.rngs is world.inner.rngs
+        copy = pickle.loads(pickle.dumps(envs))
+        assert copy.world.rngs is copy.world.inner.rngs
+        assert copy.world.substep_hook.__self__ is copy
+        # A primitive world pickled before SerialWorld had no `rngs` of its own: it gets them.
+        old = {k: v for k, v in copy.world.__dict__.items() if k != "rngs"}
+        restored = type(world).__new__(type(world))
+        restored.__setstate__(old)
+        assert restored.rngs is restored.inner.rngs
     finally:
         envs.world.close()
         single.close()

@@ -17,19 +17,22 @@ from lotus.envs.registration import (
     make_letterworld_task_vec,
     register_envs,
 )
+from lotus.envs.serial import SerialWorld
 from lotus.envs.task_wrapper import TaskWrapper
 from lotus.envs.tasks import UnsupportedTaskError, check_task, task_id_space
-from lotus.envs.vec_task import BatchedWorld, VecTaskEnv
+from lotus.envs.vec_task import BatchedWorld, DenseRewardWorld, VecTaskEnv
 from lotus.envs.zones import make_zone_task, make_zone_task_vec, register_zone_envs
 
 __all__ = [
     "ENV_IDS",
     "BatchedWorld",
+    "DenseRewardWorld",
     "GymnasiumWorld",
     "LTLBootcamp",
     "LTLBootcampVec",
     "LetterWorld",
     "LetterWorldVec",
+    "SerialWorld",
     "TaskWrapper",
     "UnsupportedTaskError",
     "VecTaskEnv",
