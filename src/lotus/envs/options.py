@@ -13,8 +13,9 @@ import inspect
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
-# Filled in by the factory or the world itself, never by the user's options.
-_POSITIONAL = frozenset({"self", "num_envs", "task", "render_mode"})
+# Filled in by the factory or the world itself, never by the user's options (``substep_hook``:
+# the primitive task envs build their world with their own).
+_POSITIONAL = frozenset({"self", "num_envs", "task", "render_mode", "substep_hook"})
 
 
 def _keywords(target: Callable[..., Any]) -> tuple[frozenset[str], bool]:
