@@ -14,18 +14,25 @@ from typing import Any
 
 import numpy as np
 
-from lotus.experiments.config import Config, apply_overrides, load_file, resolve_data, validate
+from lotus.experiments.config import (
+    Config,
+    ResolvedRun,
+    apply_overrides,
+    load_file,
+    load_run,
+    resolve_run,
+)
 from lotus.experiments.train import Run
 
 
-def _as_config(config: Config | dict[str, Any] | str | Path | None,
-               overrides: Sequence[str] = ()) -> Config:
+def _as_run(config: Config | dict[str, Any] | str | Path | None,
+            overrides: Sequence[str] = ()) -> ResolvedRun:
     """A Config as given, or one resolved like `lotus train` does (with the environment's
-    published settings under the mapping or file)."""
+    published settings under the mapping or file), resolved once for training."""
     if isinstance(config, Config):
-        return validate(apply_overrides(config, list(overrides)))
+        return resolve_run(apply_overrides(config, list(overrides)))
     data = {} if config is None else config if isinstance(config, dict) else load_file(config)
-    return resolve_data(data, list(overrides))
+    return load_run(data=data, overrides=list(overrides))
 
 
 def train(
@@ -42,7 +49,7 @@ def train(
     """
     from lotus.experiments.train import train as _train
 
-    return _train(_as_config(config, overrides), resume=resume)
+    return _train(_as_run(config, overrides), resume=resume)
 
 
 class TrainedAgent:

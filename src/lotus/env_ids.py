@@ -1,4 +1,5 @@
-"""The Gymnasium ids of lotus's environments, registered by ``import lotus``.
+"""The Gymnasium ids of lotus's environments, registered by ``import lotus``, read from the
+env specs (:mod:`lotus.env_specs`).
 
 Every entry point is a ``"module:attribute"`` string, so registering imports nothing but
 Gymnasium: LetterWorld's modules load on the first ``gymnasium.make`` of one of its ids, and
@@ -23,57 +24,32 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-_GRID = "lotus.envs.registration"
-_ZONES = "lotus.envs.zones.registration"
-_DEXART = "lotus.envs.dexart.registration"
-_ROBOSUITE = "lotus.envs.robosuite.registration"
-_ADROIT = "lotus.envs.adroit.registration"
-
-# LetterWorld and the LTL bootcamp (pure numpy).
-GRID_ENV_IDS: dict[str, dict[str, str]] = {
-    "lotus/LetterWorld-v0": {"entry_point": "lotus.envs.letterworld:LetterWorld"},
-    "lotus/LetterWorld-Task-v0": {"entry_point": f"{_GRID}:make_letterworld_task",
-                                  "vector_entry_point": f"{_GRID}:make_letterworld_task_vec"},
-    "lotus/LTLBootcamp-v0": {"entry_point": f"{_GRID}:make_bootcamp",
-                             "vector_entry_point": f"{_GRID}:make_bootcamp_vec"},
-}
-# ZoneEnv (MuJoCo, imported when an env is made).
-ZONE_ENV_IDS: dict[str, dict[str, str]] = {
-    "lotus/ZoneEnv-v0": {"entry_point": "lotus.envs.zones.zone_env:ZoneEnv"},
-    "lotus/ZoneEnv-Task-v0": {"entry_point": f"{_ZONES}:make_zone_task",
-                              "vector_entry_point": f"{_ZONES}:make_zone_task_vec"},
-}
-# DexArt-like manipulation (MuJoCo and gymnasium-robotics' Adroit hand, imported when made).
-DEXART_ENV_IDS: dict[str, dict[str, str]] = {
-    f"lotus/{name.capitalize()}-v0": {"entry_point": f"{_DEXART}:make_{name}_task",
-                                      "vector_entry_point": f"{_DEXART}:make_{name}_task_vec"}
-    for name in ("toilet", "trashcan", "faucet", "dispenser")
-} | {
-    # The multi-task benchmark: a task drawn per episode from Articulated_3 (docs/dexart.md).
-    f"lotus/{name.capitalize()}-Multi-v0": {
-        "entry_point": f"{_DEXART}:make_{name}_multi_task",
-        "vector_entry_point": f"{_DEXART}:make_{name}_multi_task_vec"}
-    for name in ("toilet", "trashcan", "faucet", "dispenser")
-}
-# gymnasium-robotics' AdroitHandDoor with our labels (imported when an env is made).
-ADROIT_ENV_IDS: dict[str, dict[str, str]] = {
-    "lotus/AdroitDoor-v0": {"entry_point": f"{_ADROIT}:make_adroit_door_task",
-                            "vector_entry_point": f"{_ADROIT}:make_adroit_door_task_vec"},
-}
-# Robosuite manipulation (the optional extra lotus-rl[robosuite], imported when an env is made;
-# registered without it, so that asking for one says which extra is missing).
-ROBOSUITE_ENV_IDS: dict[str, dict[str, str]] = {
-    f"lotus/{camel}-v0": {"entry_point": f"{_ROBOSUITE}:make_{name}_task",
-                          "vector_entry_point": f"{_ROBOSUITE}:make_{name}_task_vec"}
-    for name, camel in (("stack", "Stack"), ("cleanup", "Cleanup"),
-                        ("nut_assembly", "NutAssembly"), ("peg_insertion", "PegInsertion"))
-}
-ENV_IDS: dict[str, dict[str, str]] = {**GRID_ENV_IDS, **ZONE_ENV_IDS, **DEXART_ENV_IDS,
-                                      **ADROIT_ENV_IDS, **ROBOSUITE_ENV_IDS}
+from lotus.env_specs import env_specs
 
 
-def register(ids: Mapping[str, Mapping[str, str]] = ENV_IDS) -> None:
-    """Register ``ids`` (default: all of lotus's) with Gymnasium; safe to repeat.
+def family_ids(family: str) -> dict[str, dict[str, str]]:
+    """The Gymnasium ids of one family's specs (``lotus.env_specs``), with their entry points."""
+    out: dict[str, dict[str, str]] = {}
+    for spec in env_specs():
+        if spec.family == family:
+            out.update(spec.gym_ids())
+    return out
+
+
+# Read from the specs (lotus.env_specs), where each env is registered once.
+GRID_ENV_IDS: dict[str, dict[str, str]] = family_ids("grid")  # LetterWorld, the bootcamp
+ZONE_ENV_IDS: dict[str, dict[str, str]] = family_ids("zones")
+DEXART_ENV_IDS: dict[str, dict[str, str]] = family_ids("dexart")
+ADROIT_ENV_IDS: dict[str, dict[str, str]] = family_ids("adroit")
+ROBOSUITE_ENV_IDS: dict[str, dict[str, str]] = family_ids("robosuite")
+ENV_IDS: dict[str, dict[str, str]] = {k: v for spec in env_specs()
+                                      for k, v in spec.gym_ids().items()}
+READY = False  # set by the first register(): specs registered later register their ids at once
+
+
+def register(ids: Mapping[str, Mapping[str, str]] | None = None) -> None:
+    """Register ``ids`` (default: those of every registered ``EnvSpec``) with Gymnasium; safe to
+    repeat.
 
     An id already registered is left alone, so running this from ``import lotus``,
     ``import lotus.envs`` and the old ``register_envs()`` calls gives no "Overriding
@@ -81,6 +57,10 @@ def register(ids: Mapping[str, Mapping[str, str]] = ENV_IDS) -> None:
     """
     import gymnasium as gym
 
+    global READY
+    if ids is None:
+        ids = {k: v for spec in env_specs() for k, v in spec.gym_ids().items()}
+        READY = True
     for env_id, entry in ids.items():
         if env_id not in gym.registry:
             # The worlds count their own timeout / episode length: no TimeLimit wrapper.

@@ -16,13 +16,11 @@ from __future__ import annotations
 
 import importlib.util
 
+ROBOSUITE = "robosuite"  # the extra's name (an ``EnvSpec.extra``)
 ROBOSUITE_VERSION = "1.5.2"  # tested; scripts/install.sh installs exactly this one
 ROBOSUITE_INSTALL = ("in a clone, `bash scripts/install.sh`; from a wheel, "
                      "`pip install 'lotus-rl[robosuite]' && "
                      f"pip install --no-deps robosuite=={ROBOSUITE_VERSION}`")
-# The training config's names of the robosuite envs (lotus.envs.robosuite.registration.FACTORIES;
-# a test checks they agree).
-ROBOSUITE_ENVS = ("stack", "cleanup", "nut_assembly", "peg_insertion")
 
 
 class MissingExtra(ImportError):
@@ -53,6 +51,11 @@ def module_available(name: str) -> bool:
 
 def check_extra(env_name: str) -> None:
     """Raise :class:`MissingExtra` if the training env ``env_name`` needs an extra that is not
-    installed; imports nothing."""
-    if env_name in ROBOSUITE_ENVS and not module_available("robosuite"):
+    installed (its ``EnvSpec.extra``, :mod:`lotus.env_specs`); imports nothing."""
+    from lotus.env_specs import env_spec
+
+    spec = env_spec(env_name)
+    if spec is None or spec.extra is None:
+        return
+    if spec.extra == ROBOSUITE and not module_available("robosuite"):
         raise robosuite_missing(f"--env {env_name}: the robosuite manipulation envs")

@@ -11,18 +11,46 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-TRAIN_EPILOG = """\
-extra arguments are config overrides, key=value with dotted keys, e.g.
-  ppo.lr=1e-3 env.num_envs=8 encoder.options.hidden=64 log.tensorboard=false
-  representation.encoder_grad=all representation.tlpg_signal=advantage (with --encoder lotus)
-  sac.utd_ratio=0.25 sac.learning_starts=10000 (with --algo sac)
-precedence: defaults < --config file < flags < overrides. The resolved config is written to
-<out>/config.yaml."""
+
+def _train_epilog() -> str:
+    """The overrides' help, with each registered algorithm's example (its ``AlgorithmSpec``)."""
+    from lotus.experiments.algorithms import algorithm, algorithm_names
+
+    specs = [algorithm(n) for n in algorithm_names()]
+    default, others = specs[0], [s for s in specs[1:] if s.example]
+    lines = [
+        "extra arguments are config overrides, key=value with dotted keys, e.g.",
+        f"  {default.example + ' ' if default.example else ''}env.num_envs=8 "
+        "encoder.options.hidden=64 log.tensorboard=false",
+        "  representation.encoder_grad=all representation.tlpg_signal=advantage (with --encoder "
+        "lotus)",
+        *(f"  {s.example} (with --algo {s.name})" for s in others),
+        "precedence: defaults < --config file < flags < overrides. The resolved config is "
+        "written to",
+        "<out>/config.yaml.",
+    ]
+    return "\n".join(lines)
+
+
+def _algo_help() -> str:
+    """``--algo``'s help from the registered algorithms."""
+    from lotus.experiments.algorithms import algorithm, algorithm_names
+
+    names = []
+    for i, name in enumerate(algorithm_names()):
+        notes = [n for n in ("default" if i == 0 else "", algorithm(name).summary) if n]
+        names.append(f"{name} ({'; '.join(notes)})" if notes else name)
+    keys = [f"{n}.*" for n in algorithm_names()]
+
+    def either(items: list[str]) -> str:
+        return items[0] if len(items) == 1 else f"{', '.join(items[:-1])} or {items[-1]}"
+
+    return f"RL algorithm: {either(names)}; its settings are the {either(keys)} keys"
 
 
 def _train_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="lotus train", description="Train an agent on LTL tasks.",
-                                epilog=TRAIN_EPILOG,
+                                epilog=_train_epilog(),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--config", help="YAML or JSON config file")
     p.add_argument("--env", help="environment (default letterworld)")
@@ -31,8 +59,12 @@ def _train_parser() -> argparse.ArgumentParser:
                    "lotus.encoders.available(), or lotus, tlpg, bisim, lotus_onpolicy, "
                    "lotus_paper, <encoder>+<one of those>: LOTUS's representation add-on, "
                    "set by representation.* overrides)")
-    p.add_argument("--algo", help="RL algorithm: ppo (default) or sac (continuous actions: "
-                   "zones); its settings are the ppo.* or sac.* keys")
+    from lotus.representation.variants import ADDONS  # torch-free
+
+    p.add_argument("--method", help=f"representation add-on over the encoder ({', '.join(ADDONS)}"
+                   ", or none; --encoder rgcn+lotus is shorthand for --encoder rgcn --method "
+                   "lotus)")
+    p.add_argument("--algo", help=_algo_help())
     p.add_argument("--frames", help="environment frames to train for (e.g. 2e6)")
     p.add_argument("--seed", help="random seed (default 1)")
     p.add_argument("--out", help="run folder (default runs/<env>-<encoder>-<tasks>-s<seed>)")
@@ -49,18 +81,19 @@ def train_main(argv: Sequence[str]) -> int:
     # Torch-free: the config, the env name, the task's form and the extra the env needs are
     # checked before torch, MuJoCo or robosuite load, so a mistake is one line in well under a
     # second (docs/benchmarks.md).
-    from lotus.experiments.config import frame_budget, resolve
+    from lotus.experiments.config import load_run
     from lotus.experiments.json_out import dumps
     from lotus.experiments.preflight import preflight
 
     # Intermixed: overrides may come before, between or after the flags.
     args = _train_parser().parse_intermixed_args(list(argv))
     flags = {"env.name": args.env, "env.tasks": args.tasks, "encoder.name": args.encoder,
-             "algo.name": args.algo, "frames": args.frames, "seed": args.seed, "out": args.out,
-             "device": args.device, "threads": args.threads}
+             "method": args.method, "algo.name": args.algo, "frames": args.frames,
+             "seed": args.seed, "out": args.out, "device": args.device, "threads": args.threads}
     if args.no_progress:
         flags["log.progress"] = False
-    cfg = preflight(resolve(args.config, args.overrides, **flags))
+    spec = load_run(args.config, args.overrides, **flags)  # resolved once, for the whole run
+    cfg = preflight(spec.config)
     run_dir = cfg.run_dir()
 
     from lotus.experiments.provenance import software
@@ -70,13 +103,13 @@ def train_main(argv: Sequence[str]) -> int:
         print(f"lotus: {line}", file=sys.stderr, flush=True)
 
     try:
-        run = train(cfg, resume=args.resume, announce=note)
+        run = train(spec, resume=args.resume, announce=note)
     except TrainingInterrupted as stop:
         resume = ["lotus", "train", *argv] + ([] if args.resume else ["--resume"])
         if args.out is None:  # name the folder, which the same flags would derive anyway
             resume += ["--out", str(run_dir)]
         write_run_record(run_dir, {"status": "interrupted", "requested_frames": cfg.frames,
-                                   "frame_budget": frame_budget(cfg), "frames": stop.frames,
+                                   "frame_budget": spec.frame_budget, "frames": stop.frames,
                                    "updates": stop.updates, "software": software(cfg.device)})
         print(f"lotus: interrupted at {stop.frames} frames; resume with: {shlex.join(resume)}",
               file=sys.stderr)
@@ -85,7 +118,7 @@ def train_main(argv: Sequence[str]) -> int:
                **_last_values(run.history, ("return", "success_rate", "fps"))}
     # The budget asked for and the one trained (whole iterations), beside the config.
     write_run_record(run.run_dir, {"status": "done", "requested_frames": run.requested_frames,
-                                   "frame_budget": frame_budget(run.config), "frames": run.frames,
+                                   "frame_budget": run.frame_budget, "frames": run.frames,
                                    "updates": run.updates,
                                    # what it ran on (issue 38), threads as training set them
                                    "software": software(run.config.device)})

@@ -63,6 +63,17 @@ def make_bootcamp_vec(num_envs: int = 16, task: TaskSpec = DEFAULT_TASK, *,
                       task_reward=task_reward, timeout_terminal=timeout_terminal)
 
 
+def letterworld_propositions(name: str, **options: Any) -> tuple[str, ...]:
+    """LetterWorld's propositions under ``options`` (its ``EnvSpec.propositions``): one world
+    is built, which is numpy only."""
+    return tuple(LetterWorldVec(1, None, **options).propositions)
+
+
+def bootcamp_propositions(name: str, **options: Any) -> tuple[str, ...]:
+    """The bootcamp's propositions under ``options`` (its ``EnvSpec.propositions``)."""
+    return tuple(LTLBootcampVec(1, None, **options).propositions)
+
+
 # The ids live in lotus.env_ids (registered by ``import lotus``, without importing this module).
 ENV_IDS: dict[str, dict[str, str]] = GRID_ENV_IDS
 

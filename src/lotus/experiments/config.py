@@ -3,6 +3,13 @@
 Keys are dotted paths (``ppo.lr=1e-3``, ``env.num_envs=8``, ``encoder.options.hidden=64``).
 Unknown keys and values of the wrong type are errors that name the key (``ConfigError``, a
 ``ValueError``, so the CLI prints one line). The defaults are the published LetterWorld settings.
+
+Three registries decide what a name means, and this module reads them instead of branching on
+names: the algorithms (``lotus.experiments.algorithms``: each one's section of settings,
+``ppo.*``, ``sac.*`` ..., and its discount), the environments (``lotus.env_specs``: each one's
+published settings, ``with_preset``) and the methods (``lotus.representation.method_spec``: the
+encoder and the add-on). ``resolve_run`` resolves a config once into the ``ResolvedRun`` that
+training and the factories receive.
 """
 
 from __future__ import annotations
@@ -16,11 +23,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from lotus.representation import RepresentationConfig, variant
-from lotus.rl.ppo_config import PPOConfig
-from lotus.rl.sac_config import SACConfig
-
-ALGORITHMS = ("ppo", "sac")
+from lotus.env_specs import EnvSpec, env_spec
+from lotus.experiments.algorithms import (
+    AlgorithmSpec,
+    algorithm,
+    algorithm_names,
+    algorithm_or_none,
+)
+from lotus.representation import MethodSpec, RepresentationConfig, method_spec
 
 
 class ConfigError(ValueError):
@@ -39,7 +49,7 @@ class EnvConfig:
 class EncoderConfig:
     # An encoder (lotus.encoders.available()) or an agent variant (lotus.representation.variants():
     # lotus, tlpg, bisim, lotus_onpolicy, lotus_paper, <encoder>+<one of those>), which adds
-    # LOTUS's representation add-on.
+    # LOTUS's representation add-on: shorthand for the encoder with ``method`` set.
     name: str = "rgtn"
     options: dict[str, Any] = field(default_factory=dict)  # passed to lotus.encoders.make
 
@@ -55,9 +65,9 @@ class AgentConfig:
 @dataclass
 class RepresentationSection:
     """Overrides of the LOTUS add-on's settings (``lotus.representation.RepresentationConfig``),
-    applied when ``encoder.name`` is a variant with a representation (``lotus``, ``tlpg``,
-    ``rgcn+lotus`` ...). ``null`` (the default) keeps the variant's value; ``gamma`` defaults to
-    the algorithm's discount (``ppo.gamma`` or ``sac.gamma``). The keys are
+    applied when the method has a representation add-on (``method=lotus``, or ``encoder.name``
+    ``lotus``, ``tlpg``, ``rgcn+lotus`` ...). ``null`` (the default) keeps the variant's value;
+    ``gamma`` defaults to the algorithm's discount (``ppo.gamma``, ``sac.gamma`` ...). The keys are
     RepresentationConfig's fields, checked by it."""
 
     encoder_grad: str | None = None  # rl | tlpg | tlpg+bisim | all
@@ -91,9 +101,9 @@ class RepresentationSection:
 
 @dataclass
 class AlgoConfig:
-    # The RL algorithm: ppo (its settings in the ``ppo`` section) or sac (``sac``; continuous
-    # actions only, e.g. ZoneEnv).
-    name: str = "ppo"
+    # The RL algorithm, a name of lotus.experiments.algorithms.algorithm_names() (ppo, sac ...);
+    # its settings are the config section of the same name (``ppo.lr``).
+    name: str = algorithm_names()[0]
 
 
 @dataclass
@@ -103,15 +113,27 @@ class LogConfig:
     progress: bool = True  # the terminal progress bar
 
 
+def _algorithm_sections() -> dict[str, Any]:
+    """Every registered algorithm's settings at their defaults."""
+    return {name: algorithm(name).config_class() for name in algorithm_names()}
+
+
 @dataclass
 class Config:
+    """A run's settings. Besides the fields below, each registered algorithm has its section
+    of settings under its name (``cfg.ppo``, ``cfg.sac``; ``lotus.experiments.algorithms``):
+    an attribute, a config key (``ppo.lr=1e-3``) and an entry of ``to_dict``, placed after
+    ``algo``."""
+
     env: EnvConfig = field(default_factory=EnvConfig)
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    # The representation add-on over the encoder (lotus.representation.ADDONS: lotus, tlpg,
+    # bisim, lotus_onpolicy, lotus_paper; none: the encoder alone); null: as encoder.name says
+    # (encoder.name=rgcn+lotus is shorthand for encoder.name=rgcn method=lotus).
+    method: str | None = None
     agent: AgentConfig = field(default_factory=AgentConfig)
     representation: RepresentationSection = field(default_factory=RepresentationSection)
     algo: AlgoConfig = field(default_factory=AlgoConfig)
-    ppo: PPOConfig = field(default_factory=PPOConfig)
-    sac: SACConfig = field(default_factory=SACConfig)
     log: LogConfig = field(default_factory=LogConfig)
     frames: int = 20_000_000
     seed: int = 1
@@ -123,11 +145,37 @@ class Config:
     threads: int = 1
     checkpoint_every: int = 50  # updates between checkpoints (one is always written at the end)
     deterministic: bool = False  # torch.use_deterministic_algorithms (slower on cuda)
+    # The algorithms' sections (see the class docstring); one registered later than this
+    # config was made gets its defaults on first access.
+    _algorithms: dict[str, Any] = field(default_factory=_algorithm_sections, repr=False)
+
+    def __getattr__(self, name: str) -> Any:
+        # Only called when ordinary lookup fails: an algorithm's section.
+        sections = self.__dict__.get("_algorithms")
+        spec = None if name.startswith("_") else algorithm_or_none(name)
+        if spec is None or sections is None:
+            raise AttributeError(f"'Config' object has no attribute {name!r}")
+        if name not in sections:
+            sections[name] = spec.config_class()
+        return sections[name]
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name not in _FIELDS and not name.startswith("_") and algorithm_or_none(name):
+            self.__dict__.setdefault("_algorithms", {})[name] = value
+            return
+        object.__setattr__(self, name, value)
 
     # ---------------------------------------------------------------- conversion
 
     def to_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        """The nested mapping of every key (a config file's form), the algorithms' sections
+        after ``algo``."""
+        out: dict[str, Any] = {}
+        for name in config_keys(self):
+            value = getattr(self, name)
+            out[name] = (dataclasses.asdict(value) if dataclasses.is_dataclass(value)
+                         else copy.deepcopy(value))
+        return out
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Config:
@@ -136,15 +184,40 @@ class Config:
         return cfg
 
     @property
+    def section(self) -> Any:
+        """The settings of the chosen algorithm (``cfg.ppo`` when ``algo.name`` is ppo)."""
+        return getattr(self, algorithm(self.algo.name).name)
+
+    @property
     def gamma(self) -> float:
         """The discount of the chosen algorithm (evaluation's discounted return uses it)."""
-        return self.sac.gamma if self.algo.name == "sac" else self.ppo.gamma
+        return algorithm(self.algo.name).gamma(self.section)
 
     def run_dir(self) -> Path:
         if self.out:
             return Path(self.out)
         tasks = "".join(c if c.isalnum() or c in "_-" else "_" for c in self.env.tasks)[:40]
-        return Path("runs") / f"{self.env.name}-{self.encoder.name}-{tasks}-s{self.seed}"
+        method = f"+{self.method}" if self.method else ""
+        return (Path("runs")
+                / f"{self.env.name}-{self.encoder.name}{method}-{tasks}-s{self.seed}")
+
+
+_FIELDS = frozenset(f.name for f in dataclasses.fields(Config))
+
+
+def reserved_keys() -> frozenset[str]:
+    """The run config's own top-level keys, which no algorithm may be named."""
+    return frozenset(n for n in _FIELDS if not n.startswith("_"))
+
+
+def config_keys(obj: Any) -> list[str]:
+    """The keys of a config section (a dataclass) in order; for a ``Config`` its fields with
+    every registered algorithm's section after ``algo``."""
+    names = [f.name for f in dataclasses.fields(obj) if not f.name.startswith("_")]
+    if isinstance(obj, Config):
+        at = names.index("algo") + 1
+        names[at:at] = [n for n in algorithm_names() if n not in names]
+    return names
 
 
 # --------------------------------------------------------------------------- validation
@@ -257,7 +330,7 @@ def _set(obj: Any, path: list[str], value: Any, full: str) -> None:
         else:
             obj[name] = _parse_scalar(value) if isinstance(value, str) else value
         return
-    fields = {f.name: f for f in dataclasses.fields(obj)}
+    fields = config_keys(obj)
     if name not in fields:
         prefix = full[: len(full) - len(".".join(path))]
         known = ", ".join(prefix + f for f in fields)
@@ -366,64 +439,123 @@ def load_file(path: str | Path) -> dict[str, Any]:
 
 
 def validate(cfg: Config) -> Config:
-    """Range checks the types cannot express."""
+    """Range checks the types cannot express, the algorithm and the method (``resolve_run``);
+    ``cfg`` itself, unchanged."""
+    resolve_run(cfg)
+    return cfg
+
+
+def _check(cfg: Config) -> AlgorithmSpec:
+    """``validate``'s checks but the method's; the algorithm's spec."""
     positive = {
-        "env.num_envs": cfg.env.num_envs, "ppo.num_steps": cfg.ppo.num_steps,
-        "ppo.epochs": cfg.ppo.epochs, "ppo.batch_size": cfg.ppo.batch_size,
-        "frames": cfg.frames, "log.interval": cfg.log.interval,
-        "checkpoint_every": cfg.checkpoint_every,
+        "env.num_envs": cfg.env.num_envs, "frames": cfg.frames,
+        "log.interval": cfg.log.interval, "checkpoint_every": cfg.checkpoint_every,
     }
     for key, value in positive.items():
         if value <= 0:
             raise ConfigError(f"config key {key!r}: expected a positive integer, got {value}")
-    for key, value in {"ppo.gamma": cfg.ppo.gamma, "ppo.gae_lambda": cfg.ppo.gae_lambda}.items():
-        if not 0.0 <= value <= 1.0:
-            raise ConfigError(f"config key {key!r}: expected a number in [0, 1], got {value}")
-    for key, value in {"ppo.lr": cfg.ppo.lr, "ppo.clip_obs": cfg.ppo.clip_obs,
-                       "ppo.clip_reward": cfg.ppo.clip_reward}.items():
-        if value <= 0:
-            raise ConfigError(f"config key {key!r}: expected a positive number, got {value}")
     if cfg.threads < 0:
         raise ConfigError(f"config key 'threads': expected 0 (auto) or more, got {cfg.threads}")
     if not (cfg.device == "cpu" or cfg.device.startswith("cuda")):
         raise ConfigError(f"config key 'device': expected cpu, cuda or cuda:N, got {cfg.device!r}")
-    if cfg.algo.name not in ALGORITHMS:
-        raise ConfigError(f"config key 'algo.name': expected one of {', '.join(ALGORITHMS)}, "
-                          f"got {cfg.algo.name!r}")
-    try:  # SACConfig checks its ranges when built; a loaded one was filled key by key
-        SACConfig(**dataclasses.asdict(cfg.sac))
-    except ValueError as error:
-        raise ConfigError(f"config key 'sac': {error}") from None
-    _check_unused_section(cfg)
-    resolve_variant(cfg)  # encoder.name (a variant) and the representation section
-    return cfg
+    spec = algorithm(cfg.algo.name)
+    for name in algorithm_names():  # every section, as a file may set any of them
+        check = algorithm(name).check
+        if check is not None:
+            check(getattr(cfg, name))
+    _check_unused_sections(cfg)
+    return spec
 
 
-def resolve_variant(cfg: Config) -> tuple[str, RepresentationConfig | None]:
-    """``(encoder name, RepresentationConfig | None)`` for ``cfg.encoder.name`` (an encoder or
-    an agent variant: ``lotus``, ``tlpg``, ``rgcn+lotus`` ...), with the ``representation``
-    section applied (``gamma`` defaults to the algorithm's); errors are ``ConfigError``s naming
-    the key."""
+@dataclass(frozen=True, kw_only=True)
+class ResolvedRun:
+    """A config resolved once (``resolve_run``): what training, the factories and the log
+    receive instead of looking names up again.
+
+    - ``config``: a snapshot of the config taken when it was resolved; treat it as read-only
+      (``replace`` makes a changed one).
+    - ``algorithm``: the spec of ``algo.name``; ``section`` its settings.
+    - ``env``: the spec of ``env.name`` (``toilet`` or ``lotus/Toilet-v0``), ``None`` for your
+      own env (a Gymnasium id or ``module:factory``).
+    - ``method``: the encoder and the add-on, the add-on's settings with the
+      ``representation`` section applied (its ``gamma`` defaulting to the algorithm's).
+    """
+
+    config: Config
+    algorithm: AlgorithmSpec
+    env: EnvSpec | None
+    method: MethodSpec
+
+    @property
+    def section(self) -> Any:
+        return getattr(self.config, self.algorithm.name)
+
+    @property
+    def gamma(self) -> float:
+        return self.algorithm.gamma(self.section)
+
+    @property
+    def iteration_frames(self) -> int:
+        """Frames one ``iterate`` takes: ``env.num_envs`` times the algorithm's steps."""
+        return self.config.env.num_envs * self.algorithm.steps_per_iteration(self.section)
+
+    @property
+    def frame_budget(self) -> int:
+        """``frames`` rounded up to whole iterations (``frame_budget``)."""
+        per = self.iteration_frames
+        return -(-self.config.frames // per) * per
+
+    def replace(self, config: Config) -> ResolvedRun:
+        """The same resolution over a changed ``config`` (a copy is kept) whose changes do not
+        touch the algorithm, env or method: a resumed run's clock and folder keys, the recorded
+        add-on settings."""
+        return dataclasses.replace(self, config=copy.deepcopy(config))
+
+
+def resolve_run(cfg: Config | ResolvedRun) -> ResolvedRun:
+    """Check ``cfg`` and resolve its names once: the algorithm, the env and the method. A
+    ``ResolvedRun`` is returned as it is. Errors are ``ConfigError``s naming the key."""
+    if isinstance(cfg, ResolvedRun):
+        return cfg
+    spec = _check(cfg)
+    snapshot = copy.deepcopy(cfg)
+    return ResolvedRun(config=snapshot, algorithm=spec, env=env_spec(cfg.env.name),
+                       method=resolve_method(snapshot))
+
+
+def resolve_method(cfg: Config) -> MethodSpec:
+    """The ``MethodSpec`` of ``cfg.encoder.name`` and ``cfg.method``, with the
+    ``representation`` section applied to the add-on's settings (``gamma`` defaults to the
+    algorithm's); errors are ``ConfigError``s naming the key."""
     try:
-        encoder, rcfg = variant(cfg.encoder.name)
+        method = method_spec(cfg.encoder.name)
     except ValueError as error:
         raise ConfigError(f"config key 'encoder.name': {error}") from None
+    try:
+        method = method.with_method(cfg.method)
+    except ValueError as error:
+        raise ConfigError(f"config key 'method': {error}") from None
+    rcfg = method.representation
     given = cfg.representation.given()
     if rcfg is None:
         if given:
             key = next(iter(given))
+            what = (f"encoder {cfg.encoder.name!r}" if cfg.method is None
+                    else f"method {cfg.method!r}")
             raise ConfigError(
-                f"config key 'representation.{key}': encoder {cfg.encoder.name!r} has no "
+                f"config key 'representation.{key}': {what} has no "
                 "representation add-on (use a variant: lotus, tlpg, bisim, lotus_onpolicy, "
                 "lotus_paper, or <encoder>+<one of those>)")
-        return encoder, None
+        return method
     if cfg.agent.task_grad != "rl":
         raise ConfigError(
             f"config key 'agent.task_grad': with the representation add-on of "
-            f"{cfg.encoder.name!r}, representation.encoder_grad routes the encoder's gradients; "
-            f"leave agent.task_grad=rl (got {cfg.agent.task_grad!r})")
+            f"{method.name if cfg.method else cfg.encoder.name!r}, representation.encoder_grad "
+            f"routes the encoder's gradients; leave agent.task_grad=rl "
+            f"(got {cfg.agent.task_grad!r})")
     if "gamma" not in given:
-        key = f"{cfg.algo.name}.gamma"
+        spec = algorithm(cfg.algo.name)
+        key = f"{spec.name}.{spec.gamma_key}"
         if not cfg.gamma < 1.0:
             raise ConfigError(
                 f"config key 'representation.gamma': the bisimulation discount defaults to "
@@ -433,79 +565,41 @@ def resolve_variant(cfg: Config) -> tuple[str, RepresentationConfig | None]:
         rcfg = rcfg.replace(**given)
     except ValueError as error:
         raise ConfigError(f"config key {error}") from None
-    return encoder, rcfg
+    return dataclasses.replace(method, representation=rcfg)
 
 
-def _check_unused_section(cfg: Config) -> None:
-    """Settings of the algorithm that is not run are a mistake (``sac.batch_size`` set while
+def resolve_variant(cfg: Config) -> tuple[str, RepresentationConfig | None]:
+    """``(encoder name, RepresentationConfig | None)`` of ``resolve_method``."""
+    method = resolve_method(cfg)
+    return method.encoder, method.representation
+
+
+def _check_unused_sections(cfg: Config) -> None:
+    """Settings of an algorithm that is not run are a mistake (``sac.batch_size`` set while
     ``algo.name`` is ppo would silently do nothing)."""
-    name = "sac" if cfg.algo.name == "ppo" else "ppo"
     # A key counts as set if it differs from the default and from the environment's preset
-    # (which sets PPO's published settings, ENV_PRESETS, also under --algo sac).
-    default = dataclasses.asdict(getattr(Config(), name))
-    preset = dataclasses.asdict(getattr(with_preset(cfg.env.name), name))
-    given = dataclasses.asdict(getattr(cfg, name))
-    for key, value in given.items():
-        if value != default[key] and value != preset[key]:
-            raise ConfigError(f"config key '{name}.{key}' is set, but algo.name is "
-                              f"{cfg.algo.name!r}: it would have no effect")
-
-
-# The published settings of each environment (docs/architecture.md), applied between
-# the defaults and the config file when ``env.name`` is that environment, so that
-# ``lotus train --env zones`` trains with ZoneEnv's PPO settings, not LetterWorld's.
-DEXART_PPO: dict[str, Any] = {"num_steps": 250, "batch_size": 500, "epochs": 10, "lr": 3e-4,
-                              "gamma": 0.99, "gae_lambda": 0.95, "ent_coef": 0.0,
-                              "clip_vloss": False, "norm_adv": True,
-                              # VecNormalize's observation and reward normalisation: returns
-                              # span 0-300 with the early-success bonus (docs/dexart.md).
-                              "norm_obs": True, "norm_reward": True}
-ENV_PRESETS: dict[str, dict[str, Any]] = {
-    # LTL2Action's Letter-7x7-v3: one fixed map, agent-centred view. With a new map every episode
-    # RGTN stayed near 0.35 success after 1.1M frames (results/learning-check/).
-    "letterworld": {"env": {"options": {"fixed_map": True, "agent_centric": True}}},
-    "zones": {"ppo": {"num_steps": 4096, "batch_size": 2048, "epochs": 10, "gamma": 0.998,
-                      "ent_coef": 0.003},
-              "env": {"tasks": "Until_1_2_1_1"}, "frames": 22_000_000},
-    # The DexArt-like categories: their three-stage task (lotus.envs.dexart.labels.default_task;
-    # written out so that reading a config imports no MuJoCo; a test checks they agree), and
-    # DexArt's PPO (Stable-Baselines3's defaults with its train script's lr, 10 epochs and
-    # minibatch 500; one 250-step episode per env per rollout).
-    "toilet": {"env": {"tasks": "F (lid_approached & F (lid_grasped & F lid_opened))"},
-               "ppo": DEXART_PPO},
-    "trashcan": {"env": {"tasks": "F (lid_approached & F (lid_grasped & F lid_opened))"},
-                 "ppo": DEXART_PPO},
-    "faucet": {"env": {"tasks": "F (handle_approached & F (handle_grasped & F handle_turned))"},
-               "ppo": DEXART_PPO},
-    "dispenser": {"env": {"tasks": "F (pump_approached & F (pump_grasped & F pump_pressed))"},
-                  "ppo": DEXART_PPO},
-    # The multi-task benchmark (docs/dexart.md): a task drawn per episode from Articulated_3
-    # (lotus.envs.dexart.labels.MULTI_TASKS), DexArt's PPO with its normalisation, and the
-    # potential-based shaping on the task's progress (lotus.envs.shaping) at c = 0.5; its γ is
-    # the algorithm's discount (lotus.experiments.factories.make_env passes it).
-    **{f"{category}_multi": {"env": {"tasks": "Articulated_3",
-                                     "options": {"progress_shaping": 0.5}},
-                             "ppo": DEXART_PPO}
-       for category in ("toilet", "trashcan", "faucet", "dispenser")},
-    # gymnasium-robotics' AdroitHandDoor (lotus.envs.adroit.labels.TASK, written out likewise).
-    "adroit_door": {"env": {"tasks": "F (handle_reached & F (latch_turned & F door_open))"},
-                    "ppo": DEXART_PPO},
-    # The robosuite tasks (lotus.envs.robosuite.labels.TASKS; written out so that reading a
-    # config imports no robosuite; a test checks they agree). φ_cleanup is the paper's.
-    "stack": {"env": {"tasks": "F (cube_grasped & F (cube_lifted & F cube_stacked))"}},
-    "cleanup": {"env": {"tasks": "F (push_jellobox & F pnp_spamcan)"}},
-    "nut_assembly": {"env": {"tasks": "F (nut_grasped & F (nut_aligned & F nut_inserted))"}},
-    "peg_insertion": {"env": {"tasks": "F (peg_grasped & F (peg_aligned & F peg_inserted))"}},
-}
+    # (which sets PPO's published settings, also under --algo sac).
+    defaults, preset = Config(), with_preset(cfg.env.name)
+    for name in algorithm_names():
+        if name == cfg.algo.name:
+            continue
+        default = dataclasses.asdict(getattr(defaults, name))
+        published = dataclasses.asdict(getattr(preset, name))
+        given = dataclasses.asdict(getattr(cfg, name))
+        for key, value in given.items():
+            if value != default[key] and value != published[key]:
+                raise ConfigError(f"config key '{name}.{key}' is set, but algo.name is "
+                                  f"{cfg.algo.name!r}: it would have no effect")
 
 
 def with_preset(env: str) -> Config:
-    """The default Config with environment ``env``'s published settings (``ENV_PRESETS``) on
-    top: the starting point of `lotus train`, `lotus.train`, sweeps and `lotus cost`."""
+    """The default Config with environment ``env``'s published settings (its ``EnvSpec``'s
+    default task and preset, ``lotus.env_specs``; by either of its names) on top: the starting
+    point of `lotus train`, `lotus.train`, sweeps and `lotus cost`."""
     cfg = Config()
-    preset = ENV_PRESETS.get(env)
-    if preset:
-        update(cfg, copy.deepcopy(preset))
+    spec = env_spec(env)
+    if spec is not None:
+        update(cfg, spec.preset_config())
     return cfg
 
 
@@ -526,7 +620,7 @@ def _env_name(file_data: dict[str, Any], overrides: list[str], flags: dict[str, 
 
 def resolve(file: str | Path | None = None, overrides: list[str] | None = None,
             **flags: Any) -> Config:
-    """Defaults ← the environment's preset (``ENV_PRESETS``) ← config file ← ``flags`` (dotted
+    """Defaults ← the environment's preset (``with_preset``) ← config file ← ``flags`` (dotted
     keys, ``None`` = not given) ← overrides."""
     return resolve_data(load_file(file) if file is not None else {}, overrides, **flags)
 
@@ -534,27 +628,43 @@ def resolve(file: str | Path | None = None, overrides: list[str] | None = None,
 def resolve_data(data: dict[str, Any], overrides: list[str] | None = None,
                  **flags: Any) -> Config:
     """As ``resolve``, from a nested mapping instead of a file (``lotus.train({...})``)."""
+    return validate(_merged(data, overrides, **flags))
+
+
+def load_run(file: str | Path | None = None, overrides: list[str] | None = None,
+             data: dict[str, Any] | None = None, **flags: Any) -> ResolvedRun:
+    """As ``resolve`` (from ``file`` or ``data``), resolved once into the ``ResolvedRun`` that
+    `lotus train` and ``lotus.train`` hand to training."""
+    if file is not None:
+        data = load_file(file)
+    return resolve_run(_merged(data or {}, overrides, **flags))
+
+
+def _merged(data: dict[str, Any], overrides: list[str] | None, **flags: Any) -> Config:
     cfg = with_preset(_env_name(data, list(overrides or []), flags))
     update(cfg, data)
     for key, value in flags.items():
         if value is not None:
             _set(cfg, key.split("."), value, key)
     apply_overrides(cfg, list(overrides or []))
-    return validate(cfg)
+    return cfg
 
 
-def iteration_frames(cfg: Config) -> int:
-    """Frames one training iteration takes: a PPO rollout (``env.num_envs × ppo.num_steps``) or
-    SAC's ``env.num_envs × sac.steps_per_iteration``."""
-    steps = cfg.sac.steps_per_iteration if cfg.algo.name == "sac" else cfg.ppo.num_steps
-    return cfg.env.num_envs * steps
+def iteration_frames(cfg: Config | ResolvedRun) -> int:
+    """Frames one training iteration takes: ``env.num_envs`` times the algorithm's steps per
+    iteration (a PPO rollout's ``ppo.num_steps``, SAC's ``sac.steps_per_iteration``)."""
+    if isinstance(cfg, ResolvedRun):
+        return cfg.iteration_frames
+    spec = algorithm(cfg.algo.name)
+    return cfg.env.num_envs * spec.steps_per_iteration(getattr(cfg, spec.name))
 
 
-def frame_budget(cfg: Config) -> int:
+def frame_budget(cfg: Config | ResolvedRun) -> int:
     """The frames a run of ``cfg`` trains for: ``cfg.frames`` rounded up to whole iterations
     (training stops after the first iteration that reaches ``cfg.frames``)."""
     per = iteration_frames(cfg)
-    return -(-cfg.frames // per) * per
+    frames = cfg.config.frames if isinstance(cfg, ResolvedRun) else cfg.frames
+    return -(-frames // per) * per
 
 
 def save(cfg: Config, path: str | Path) -> None:

@@ -18,16 +18,20 @@ from typing import Any
 
 import numpy as np
 import torch
+from torch import nn
 
-from lotus.experiments.config import Config, ConfigError, resolve_variant
+from lotus.env_specs import env_names
+from lotus.experiments.algorithms import PPO_SPEC, AgentParts
+from lotus.experiments.algorithms import sac_hybrid_spec as _sac_hybrid_spec
+from lotus.experiments.config import Config, ConfigError, ResolvedRun, resolve_run
 from lotus.experiments.preflight import is_own_env
 from lotus.representation.addon import LotusAddon
-from lotus.rl.agent import Agent
 from lotus.rl.algorithm import Algorithm
-from lotus.rl.normalize import ObsNormalizer
 from lotus.rl.ppo import PPO
-from lotus.rl.sac import SAC, SACAgent
-from lotus.rl.sac_hybrid import HybridSpec, hybrid_spec_of
+from lotus.rl.sac_hybrid import HybridSpec
+
+# Every builder takes a ``Config`` (resolved here) or the ``ResolvedRun`` training resolved once.
+RunLike = Config | ResolvedRun
 
 # --------------------------------------------------------------------------- torch
 
@@ -53,59 +57,46 @@ def configure_torch(cfg: Config) -> torch.device:
 # --------------------------------------------------------------------------- environments
 
 
-def _env_factories(batched: bool = True) -> dict[str, Any]:
-    from lotus import envs
-    from lotus.envs.adroit import adroit_factories  # adroit_door
-    from lotus.envs.dexart import dexart_factories  # toilet, trashcan, faucet, dispenser
-    from lotus.envs.robosuite import robosuite_factories  # stack, cleanup (needs the extra)
-
-    if batched:
-        return {"letterworld": envs.make_letterworld_task_vec, "bootcamp": envs.make_bootcamp_vec,
-                "zones": envs.make_zone_task_vec, **dexart_factories(batched),
-                **adroit_factories(batched), **robosuite_factories(batched)}
-    return {"letterworld": envs.make_letterworld_task, "bootcamp": envs.make_bootcamp,
-            "zones": envs.make_zone_task, **dexart_factories(batched),
-            **adroit_factories(batched), **robosuite_factories(batched)}
-
-
-def _env_options(cfg: Config, overrides: dict[str, Any]) -> dict[str, Any]:
+def _env_options(run: ResolvedRun, overrides: dict[str, Any]) -> dict[str, Any]:
     """The factory's options: ``env.options`` and ``overrides``. With ``progress_shaping``
     and no ``shaping_gamma``, the shaping's γ is the algorithm's discount, which its policy
     invariance needs (lotus.envs.shaping)."""
-    options = {**cfg.env.options, **overrides}
+    options = {**run.config.env.options, **overrides}
     if options.get("progress_shaping") and "shaping_gamma" not in options:
-        options["shaping_gamma"] = cfg.gamma
+        options["shaping_gamma"] = run.gamma
     return options
 
 
-def make_env(cfg: Config, seed: int | None = None, tasks: str | None = None,
+def make_env(cfg: RunLike, seed: int | None = None, tasks: str | None = None,
              num_envs: int | None = None, **overrides: Any):
     """The batched task environment of ``cfg.env`` (``tasks``/``num_envs``/options override it).
 
-    ``env.name`` is ``letterworld``, ``bootcamp``, ``zones`` ... (the built-in factories), a
-    ``lotus/`` Gymnasium id with a vector entry point, or your own env (``own_env``): any other
-    registered Gymnasium id, or ``module:factory``. ``env.options`` go to the factory
-    (``fixed_map``, ``agent_centric``, ``timeout`` ...).
+    ``env.name`` names an ``EnvSpec`` (``letterworld``, ``zones``, ``toilet`` ... or its
+    Gymnasium id, ``lotus/Toilet-v0``; ``lotus.env_specs``), another ``lotus/`` Gymnasium id
+    with a vector entry point, or your own env (``own_env``): any other registered Gymnasium
+    id, or ``module:factory``. ``env.options`` go to the factory (``fixed_map``,
+    ``agent_centric``, ``timeout`` ...).
     """
     import gymnasium as gym
 
-    factories = _env_factories()
-    options = _env_options(cfg, overrides)
-    n = num_envs or cfg.env.num_envs
-    task = tasks or cfg.env.tasks
-    if is_own_env(cfg.env.name):
-        env = own_env(cfg.env.name, n, task, options)
-    elif cfg.env.name in factories:
+    run = resolve_run(cfg)
+    name = run.config.env.name
+    options = _env_options(run, overrides)
+    n = num_envs or run.config.env.num_envs
+    task = tasks or run.config.env.tasks
+    if run.env is not None:
         try:
-            env = factories[cfg.env.name](n, task, **options)
+            env = run.env.make_vec(n, task, **options)
         except TypeError as error:  # an unknown option: name it
             raise ConfigError(f"config key 'env.options': {error}") from None
-    elif cfg.env.name in gym.registry:
-        env = gym.make_vec(cfg.env.name, num_envs=n, vectorization_mode="vector_entry_point",
+    elif is_own_env(name):
+        env = own_env(name, n, task, options)
+    elif name in gym.registry:
+        env = gym.make_vec(name, num_envs=n, vectorization_mode="vector_entry_point",
                            task=task, **options)
     else:
-        raise ConfigError(f"config key 'env.name': unknown environment {cfg.env.name!r} "
-                          f"(known: {', '.join(factories)}, or a registered Gymnasium id)")
+        raise ConfigError(f"config key 'env.name': unknown environment {name!r} "
+                          f"(known: {', '.join(env_names())}, or a registered Gymnasium id)")
     if seed is not None:
         env.reset(seed=seed)
     return env
@@ -151,16 +142,16 @@ def own_env(name: str, num_envs: int, tasks: str | None, options: dict[str, Any]
         raise ConfigError(f"config key 'env.name' ({name}): {error}") from None
 
 
-def make_single_env(cfg: Config, tasks: str | None = None, **overrides: Any):
+def make_single_env(cfg: RunLike, tasks: str | None = None, **overrides: Any):
     """One (not batched, not auto-resetting) task environment of ``cfg.env``; for recording."""
     import gymnasium as gym
 
-    factories = _env_factories(batched=False)
-    options = _env_options(cfg, overrides)
-    task = tasks or cfg.env.tasks
-    if cfg.env.name in factories:
-        return factories[cfg.env.name](task, **options)
-    return gym.make(cfg.env.name, task=task, **options)
+    run = resolve_run(cfg)
+    options = _env_options(run, overrides)
+    task = tasks or run.config.env.tasks
+    if run.env is not None:
+        return run.env.make(task, **options)
+    return gym.make(run.config.env.name, task=task, **options)
 
 
 def agent_spec(env) -> dict[str, Any]:
@@ -176,68 +167,60 @@ def agent_spec(env) -> dict[str, Any]:
 # --------------------------------------------------------------------------- agents
 
 
-def build_agent(cfg: Config, spec: dict[str, Any], device: torch.device) -> Agent | SACAgent:
-    """The acting agent of ``cfg`` (PPO's ``Agent`` or SAC's ``SACAgent``), with the variant's
-    representation add-on (``lotus``, ``tlpg``, ``rgcn+lotus`` ...) if it has one. Its weights
-    come from torch's global RNG; the add-on's from its own stream."""
+def build_agent(cfg: RunLike, spec: dict[str, Any], device: torch.device) -> nn.Module:
+    """The acting agent of ``cfg``'s algorithm (its ``AlgorithmSpec.build_agent``: PPO's
+    ``Agent``, SAC's ``SACAgent`` ...), with the method's representation add-on (``lotus``,
+    ``tlpg``, ``rgcn+lotus`` ...) if it has one. Its weights come from torch's global RNG; the
+    add-on's from its own stream."""
     from lotus import encoders
     from lotus.ltl.vocabulary import Vocabulary
 
-    encoder_name, rcfg = resolve_variant(cfg)
-    encoder = encoders.make(encoder_name, Vocabulary(spec["propositions"]),
-                            **cfg.encoder.options)
+    run = resolve_run(cfg)
+    method = run.method
+    encoder = encoders.make(method.encoder, Vocabulary(spec["propositions"]),
+                            **run.config.encoder.options)
     addon = None
-    if rcfg is not None:
-        addon = LotusAddon.build(int(encoder.output_dim), spec["action_space"], rcfg, cfg.seed,
-                                 device)
-    if cfg.algo.name == "sac":
-        try:
-            agent: Agent | SACAgent = SACAgent(
-                spec["obs_shape"], spec["action_space"], encoder, obs_net=cfg.agent.obs_net,
-                actor_hidden=cfg.sac.actor_hidden, critic_hidden=cfg.sac.critic_hidden,
-                addon=addon, hybrid=sac_hybrid_spec(cfg),
-                normalize_obs=cfg.sac.normalize_obs)
-        except ValueError as error:  # a discrete env (LetterWorld)
-            raise ConfigError(f"config key 'algo.name': sac on env {cfg.env.name!r}: "
-                              f"{error}") from None
-        return agent.to(device)
-    obs_norm = (ObsNormalizer(spec["obs_shape"], cfg.ppo.clip_obs) if cfg.ppo.norm_obs
-                else None)
-    return Agent(spec["obs_shape"], spec["action_space"], encoder, obs_net=cfg.agent.obs_net,
-                 actor_hidden=cfg.agent.actor_hidden, critic_hidden=cfg.agent.critic_hidden,
-                 task_grad=cfg.agent.task_grad, addon=addon, obs_norm=obs_norm).to(device)
+    if method.representation is not None:
+        addon = LotusAddon.build(int(encoder.output_dim), spec["action_space"],
+                                 method.representation, run.config.seed, device)
+    parts = AgentParts(run=run, obs_shape=spec["obs_shape"], action_space=spec["action_space"],
+                       encoder=encoder, addon=addon)
+    return run.algorithm.build_agent(parts).to(device)
 
 
-def sac_hybrid_spec(cfg: Config) -> HybridSpec | None:
+def sac_hybrid_spec(cfg: RunLike) -> HybridSpec | None:
     """The primitives the hierarchical SAC head chooses among (``sac.policy_head``), or None
-    for the flat head. ``auto`` is hierarchical exactly for the primitive action spaces (env
-    option ``action_space=primitives``)."""
-    primitives = cfg.env.options.get("action_space") == "primitives"
-    head = cfg.sac.policy_head
-    if head == "auto":
-        head = "hierarchical" if primitives else "flat"
-    if head == "flat":
-        return None
-    if not primitives:
-        raise ConfigError("config key 'sac.policy_head': hierarchical needs a primitive action "
-                          "space (env.options.action_space=primitives, the robosuite tasks); "
-                          f"env {cfg.env.name!r} has none: use flat or auto")
-    from lotus.envs.robosuite.primitives import PARAM_DIMS, PRIMITIVES  # no robosuite import
-
-    return hybrid_spec_of(PARAM_DIMS, PRIMITIVES)
+    for the flat head (``lotus.experiments.algorithms.sac_hybrid_spec``)."""
+    return _sac_hybrid_spec(resolve_run(cfg))
 
 
-def load_agent(run_dir: str | Path, device: str = "cpu") -> tuple[Agent | SACAgent, Config]:
+def apply_legacy(saved: dict[str, Any], cfg: Config, *, where_default: bool = False) -> None:
+    """Each algorithm's settings that a checkpoint from before they existed ran with
+    (``AlgorithmSpec.legacy``: SAC's flat head before ``sac.policy_head``), set on ``cfg``
+    where ``saved`` (the checkpoint's config) lacks them; with ``where_default`` only where
+    ``cfg`` has the setting's default (a resumed run's given config asked for no change)."""
+    from lotus.experiments.algorithms import algorithm, algorithm_names
+
+    for name in algorithm_names():
+        spec = algorithm(name)
+        default = spec.config_class()
+        section = getattr(cfg, name)
+        for key, value in spec.legacy.items():
+            if key in saved.get(name, {}):
+                continue
+            if where_default and getattr(section, key) != getattr(default, key):
+                continue
+            setattr(section, key, value)
+
+
+def load_agent(run_dir: str | Path, device: str = "cpu") -> tuple[nn.Module, Config]:
     """The acting agent of a run folder's last checkpoint (in eval mode) and the run's config
     (``device`` set to the one asked for)."""
     from lotus.experiments import checkpoint as ckpt
 
     state = ckpt.load(Path(run_dir) / ckpt.CHECKPOINT, map_location=device)
     cfg = Config.from_dict(state["config"])
-    if "policy_head" not in state["config"].get("sac", {}):
-        # A run from before sac.policy_head: its primitive runs had the flat head, which
-        # "auto" would no longer build.
-        cfg.sac.policy_head = "flat"
+    apply_legacy(state["config"], cfg)
     cfg.device = device
     agent = build_agent(cfg, state["agent_spec"], torch.device(device))
     agent.load_state_dict(state["model"])
@@ -245,20 +228,21 @@ def load_agent(run_dir: str | Path, device: str = "cpu") -> tuple[Agent | SACAge
     return agent, cfg
 
 
-def build_trainer(cfg: Config, env: Any, spec: dict[str, Any], device: torch.device
+def build_trainer(cfg: RunLike, env: Any, spec: dict[str, Any], device: torch.device
                   ) -> Algorithm:
-    """The algorithm of ``cfg.algo.name`` with its agent on ``env`` (what training,
-    ``lotus cost`` and the training benchmark all run)."""
-    agent = build_agent(cfg, spec, device)
-    if cfg.algo.name == "sac":
-        return SAC(agent, env, cfg.sac, seed=cfg.seed)
-    return PPO(agent, env, cfg.ppo, seed=cfg.seed)
+    """The algorithm of ``cfg.algo.name`` (its ``AlgorithmSpec.build``) with its agent on
+    ``env`` (what training, ``lotus cost`` and the training benchmark all run)."""
+    run = resolve_run(cfg)
+    agent = build_agent(run, spec, device)
+    return run.algorithm.build(agent, env, run)
 
 
-def build_ppo(cfg: Config, env: Any, spec: dict[str, Any], device: torch.device) -> PPO:
+def build_ppo(cfg: RunLike, env: Any, spec: dict[str, Any], device: torch.device) -> PPO:
     """``build_trainer`` for a PPO config (diagnostics that reach into PPO use it)."""
-    if cfg.algo.name != "ppo":
-        raise ConfigError(f"config key 'algo.name': expected ppo here, got {cfg.algo.name!r}")
-    trainer = build_trainer(cfg, env, spec, device)
+    run = resolve_run(cfg)
+    if run.algorithm is not PPO_SPEC:
+        raise ConfigError(f"config key 'algo.name': expected {PPO_SPEC.name} here, got "
+                          f"{run.algorithm.name!r}")
+    trainer = build_trainer(run, env, spec, device)
     assert isinstance(trainer, PPO)
     return trainer

@@ -14,6 +14,7 @@ import math
 import sys
 import warnings
 from collections import deque
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -23,14 +24,8 @@ COMMON_COLUMNS = (
     "update", "frames", "time", "fps", "episodes", "return", "discounted_return", "success_rate",
     "episode_length",
 )
-# Each algorithm's statistics first, in a fixed order; whatever else a row brings follows.
-ALGORITHM_COLUMNS = {
-    "ppo": ("loss", "policy_loss", "value_loss", "entropy", "approx_kl", "clipfrac", "grad_norm",
-            "explained_variance"),
-    "sac": ("q1_loss", "q2_loss", "q1", "q2", "actor_loss", "alpha_loss", "entropy", "alpha",
-            "critic_grad_norm", "encoder_grad_norm", "actor_grad_norm", "gradient_steps"),
-}
-COLUMNS = COMMON_COLUMNS + ALGORITHM_COLUMNS["ppo"]
+# After these, the algorithm's statistics in its fixed order (``AlgorithmSpec.columns``,
+# lotus.experiments.algorithms); whatever else a row brings follows.
 # The means over the last ``window`` finished episodes.
 EPISODE_COLUMNS = ("return", "discounted_return", "success_rate", "episode_length")
 
@@ -50,10 +45,16 @@ class Logger:
         resume_update: int | None = None,
         start_frames: int = 0,
         window: int = 100,
-        algorithm: str = "ppo",
+        columns: Sequence[str] | None = None,
     ) -> None:
+        """``columns``: the algorithm's statistics, first after the common columns (its
+        ``AlgorithmSpec.columns``; default the default algorithm's, PPO's)."""
         self.run_dir = Path(run_dir)
-        self.first_columns = COMMON_COLUMNS + ALGORITHM_COLUMNS[algorithm]
+        if columns is None:
+            from lotus.experiments.algorithms import algorithm, algorithm_names
+
+            columns = algorithm(algorithm_names()[0]).columns
+        self.first_columns = COMMON_COLUMNS + tuple(columns)
         self.path = self.run_dir / "progress.csv"
         # (return, success, length, discounted return) of the last ``window`` episodes
         self.recent: deque[tuple[float, float, float, float]] = deque(maxlen=window)

@@ -14,77 +14,61 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from lotus.env_specs import env_names, env_spec
+from lotus.experiments.algorithms import algorithm, algorithm_names
 from lotus.experiments.config import Config, ConfigError
-from lotus.extras import ROBOSUITE_ENVS, check_extra
-
-# The training config's env names (``lotus.experiments.factories._env_factories``; a test checks
-# that they agree), listed here so that checking one imports no environment.
-DEXART_ENVS = ("toilet", "trashcan", "faucet", "dispenser")
-ENV_NAMES = ("letterworld", "bootcamp", "zones", *DEXART_ENVS,
-             *(f"{name}_multi" for name in DEXART_ENVS), "adroit_door", *ROBOSUITE_ENVS)
-# The ones with discrete actions, on which SAC cannot run.
-DISCRETE_ENVS = ("letterworld", "bootcamp")
+from lotus.extras import check_extra
 
 
 def is_own_env(name: str) -> bool:
-    """``module:factory``, or a Gymnasium id that is not one of lotus's own (your own env,
-    ``lotus.experiments.factories.own_env``): imported only when the env is built. Here, not in
-    ``factories``, so that checking it imports no torch; ``factories.make_env`` uses it too."""
+    """``module:factory``, or a Gymnasium id that is neither an ``EnvSpec``'s nor another of
+    lotus's own (your own env, ``lotus.experiments.factories.own_env``): imported only when the
+    env is built. Here, not in ``factories``, so that checking it imports no torch;
+    ``factories.make_env`` uses it too."""
     import gymnasium as gym
 
+    if env_spec(name) is not None:
+        return False
     return ":" in name or (name in gym.registry and not name.startswith("lotus/"))
 
 
 def check_env_name(name: str) -> None:
-    """A training env name, a registered Gymnasium id or ``module:factory``, else a
-    ``ConfigError``."""
-    if name in ENV_NAMES or ":" in name:  # module:factory is checked when it is loaded
+    """An env spec's name or Gymnasium id, another registered Gymnasium id or
+    ``module:factory``, else a ``ConfigError``."""
+    if env_spec(name) is not None or ":" in name:  # module:factory is checked when loaded
         return
     import gymnasium as gym  # loaded by `import lotus` already; imports no env
 
     if name not in gym.registry:
         raise ConfigError(f"config key 'env.name': unknown environment {name!r} "
-                          f"(known: {', '.join(ENV_NAMES)}, or a registered Gymnasium id)")
+                          f"(known: {', '.join(env_names())}, or a registered Gymnasium id)")
 
 
 def env_propositions(cfg: Config) -> tuple[str, ...] | None:
     """The propositions env ``cfg.env.name`` will label under ``cfg.env.options``, found as its
-    world finds them but without building anything heavy (no torch, MuJoCo or robosuite): the
-    grid worlds are built (numpy, one env), the others read the label modules their worlds read.
-    ``None`` where that is not possible (a Gymnasium id) or fails: the env's build decides."""
-    name, options = cfg.env.name, dict(cfg.env.options)
+    world finds them but without building anything heavy (no torch, MuJoCo or robosuite): its
+    ``EnvSpec.propositions`` (the grid worlds build one numpy world, the others read the label
+    modules their worlds read). ``None`` where that is not possible (a Gymnasium id) or fails:
+    the env's build decides."""
+    spec = env_spec(cfg.env.name)
+    if spec is None:
+        return None
     try:
-        if name == "letterworld":
-            from lotus.envs.letterworld_vec import LetterWorldVec
-
-            return tuple(LetterWorldVec(1, None, **options).propositions)
-        if name == "bootcamp":
-            from lotus.envs.bootcamp import LTLBootcampVec
-
-            return tuple(LTLBootcampVec(1, None, **options).propositions)
-        if name == "zones":
-            from lotus.envs.zones.config import ZoneConfig
-
-            return tuple(ZoneConfig.from_options(**options).propositions)
-        if name in DEXART_ENVS:
-            from lotus.envs.dexart.labels import propositions
-
-            return tuple(propositions(name))
-        if name.endswith("_multi") and name[: -len("_multi")] in DEXART_ENVS:
-            from lotus.envs.dexart.labels import multi_propositions
-
-            return tuple(multi_propositions(name[: -len("_multi")]))
-        if name == "adroit_door":
-            from lotus.envs.adroit.labels import PROPOSITIONS
-
-            return tuple(PROPOSITIONS)
-        if name in ROBOSUITE_ENVS:
-            from lotus.envs.robosuite.labels import propositions as robosuite_propositions
-
-            return tuple(robosuite_propositions(name))
+        return spec.find_propositions(**dict(cfg.env.options))
     except Exception:  # an option the world refuses: its build says so, in its own words
         return None
-    return None
+
+
+def check_actions(cfg: Config) -> None:
+    """The algorithm can act in the env's actions (SAC needs a box), where the env's spec says
+    what they are."""
+    spec, env = algorithm(cfg.algo.name), env_spec(cfg.env.name)
+    if env is None or env.actions in spec.actions:
+        return
+    others = [n for n in algorithm_names() if env.actions in algorithm(n).actions]
+    raise ConfigError(f"config key 'algo.name': {spec.name} on env {cfg.env.name!r}: "
+                      f"{spec.needs or f'{spec.name} acts in {spec.actions}'}, and this env's "
+                      f"actions are {env.actions}; use {' or '.join(others) or 'another env'}")
 
 
 def check_task_text(text: str, env_propositions: tuple[str, ...] | None = None,
@@ -122,10 +106,7 @@ def preflight(cfg: Config) -> Config:
     """Raise the first mistake in ``cfg`` that can be found without building anything (see the
     module docstring); imports no torch, MuJoCo or robosuite."""
     check_env_name(cfg.env.name)
-    if cfg.algo.name == "sac" and cfg.env.name in DISCRETE_ENVS:
-        raise ConfigError(f"config key 'algo.name': sac on env {cfg.env.name!r}: SAC needs "
-                          "a bounded Box action space, and this env's actions are discrete; "
-                          "use ppo")
+    check_actions(cfg)
     if not is_own_env(cfg.env.name):  # your own env reads its tasks itself ("none", "true")
         check_task_text(cfg.env.tasks, env_propositions(cfg), f"env {cfg.env.name!r}")
     check_extra(cfg.env.name)

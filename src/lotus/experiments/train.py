@@ -17,6 +17,7 @@ embedding batches follow first-occurrence order, never formula ids (which differ
 
 from __future__ import annotations
 
+import copy
 import signal
 import threading
 import time
@@ -32,15 +33,15 @@ from lotus.experiments import checkpoint as ckpt
 from lotus.experiments.config import (
     Config,
     ConfigError,
+    ResolvedRun,
     frame_budget,
-    iteration_frames,
-    resolve_variant,
+    resolve_run,
     save,
-    validate,
 )
 from lotus.experiments.evaluate import evaluate
 from lotus.experiments.factories import (
     agent_spec,
+    apply_legacy,
     build_trainer,
     configure_torch,
     make_env,
@@ -65,6 +66,11 @@ class Run:
     updates: int = 0
     history: list[dict[str, float]] = field(default_factory=list, repr=False)  # progress.csv
     requested_frames: int = 0  # ``cfg.frames``; ``frames`` is whole iterations, at least this
+
+    @property
+    def frame_budget(self) -> int:
+        """The frames the run's config trains for (``config.frame_budget``)."""
+        return frame_budget(self.config)
 
     def evaluate(self, tasks: str | None = None, episodes: int = 100, **kwargs: Any) -> dict:
         """Evaluate the trained agent (see ``lotus.experiments.evaluate.evaluate``)."""
@@ -97,41 +103,46 @@ def restore(algo: Algorithm, state: dict[str, Any]) -> None:
     ckpt.set_rng_state(state["rng"], algo.generators())
 
 
-def record_representation(cfg: Config) -> Config:
-    """Fill ``cfg.representation`` with every setting of the variant's add-on (its defaults
-    under the given overrides), so the run folder says what ran even if a variant's defaults
-    change later (``lotus`` changed in issue 17). A plain encoder's section stays empty."""
-    _, rcfg = resolve_variant(cfg)
-    if rcfg is not None:
-        for key, value in rcfg.to_dict().items():
-            # The config reader takes "none" for null (mean_squash=none), so it is stored so.
-            is_none = isinstance(value, str) and value.lower() == "none"
-            setattr(cfg.representation, key, None if is_none else value)
-    return cfg
+def record_representation(run: ResolvedRun) -> ResolvedRun:
+    """Fill the config's ``representation`` section with every setting of the method's add-on
+    (its defaults under the given overrides), so the run folder says what ran even if a
+    variant's defaults change later (``lotus`` changed in issue 17). A plain encoder's section
+    stays empty."""
+    rcfg = run.method.representation
+    if rcfg is None:
+        return run
+    cfg = copy.deepcopy(run.config)
+    for key, value in rcfg.to_dict().items():
+        # The config reader takes "none" for null (mean_squash=none), so it is stored so.
+        is_none = isinstance(value, str) and value.lower() == "none"
+        setattr(cfg.representation, key, None if is_none else value)
+    return run.replace(cfg)
 
 
-def _check_recorded(saved: Config, path: Path) -> None:
+def _check_recorded(saved: ResolvedRun, path: Path) -> None:
     """A saved run with an add-on must have recorded all of its settings (runs started before
     issue 17 stored overrides only, and what the variant meant then is not known)."""
     # tlpg_update came with the recording, so a run that recorded its settings has it set.
-    if resolve_variant(saved)[1] is not None and saved.representation.tlpg_update is None:
+    if (saved.method.representation is not None
+            and saved.config.representation.tlpg_update is None):
         raise ConfigError(
             f"--resume: {path} was started before runs recorded their LOTUS add-on settings "
             "(config key 'representation.tlpg_update' is unset), and the "
-            f"{saved.encoder.name!r} variant's defaults have changed since; resuming would "
+            f"{saved.config.encoder.name!r} variant's defaults have changed since; resuming would "
             "continue it under other settings. Start a new run (another --out).")
 
 
-def _check_resume_config(saved: Config, given: Config) -> Config:
-    """Use the saved config; only keys that do not change learning may differ."""
-    a, b = saved.to_dict(), record_representation(given).to_dict()
-    changed = [k for k in a if a[k] != b[k] and k not in RESUMABLE_CHANGES]
+def _check_resume_config(saved: ResolvedRun, given: ResolvedRun) -> ResolvedRun:
+    """Use the saved run; only keys that do not change learning may differ."""
+    a, b = saved.config.to_dict(), record_representation(given).config.to_dict()
+    changed = [k for k in a if a[k] != b.get(k) and k not in RESUMABLE_CHANGES]
     if changed:
         raise ConfigError(f"--resume: config key {changed[0]!r} differs from the saved run "
-                          f"({a[changed[0]]!r} saved, {b[changed[0]]!r} given)")
+                          f"({a[changed[0]]!r} saved, {b.get(changed[0])!r} given)")
+    cfg = copy.deepcopy(saved.config)
     for key in RESUMABLE_CHANGES:
-        setattr(saved, key, getattr(given, key))
-    return saved
+        setattr(cfg, key, copy.deepcopy(getattr(given.config, key)))
+    return saved.replace(cfg)
 
 
 def _observe_curriculum(env: Any, episodes: list) -> dict[str, float]:
@@ -194,9 +205,11 @@ def _deferred_signals() -> Iterator[list[int]]:
 # --------------------------------------------------------------------------- the loop
 
 
-def train(cfg: Config, resume: bool = False, stop_after: int | None = None,
+def train(cfg: Config | ResolvedRun, resume: bool = False, stop_after: int | None = None,
           announce: Callable[[str], None] | None = None) -> Run:
-    """Train per ``cfg``; with ``resume``, continue from the run folder's checkpoint if any.
+    """Train per ``cfg`` (a config, or the ``ResolvedRun`` of one: it is resolved once, and
+    everything below receives the resolution); with ``resume``, continue from the run folder's
+    checkpoint if any.
 
     Training runs whole iterations (a PPO rollout of ``env.num_envs × ppo.num_steps`` frames,
     or SAC's ``env.num_envs × sac.steps_per_iteration``), so it stops at ``cfg.frames`` rounded
@@ -214,34 +227,36 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None,
     ``stop_after``: stop after this many updates in total (tests use it to simulate a killed run;
     a checkpoint is written at the stop).
     """
-    validate(cfg)
-    preflight(cfg)
-    run_dir = cfg.run_dir()
+    run = resolve_run(cfg)
+    preflight(run.config)
+    run_dir = run.config.run_dir()
     checkpoint_path = run_dir / ckpt.CHECKPOINT
     state = None
     if resume and checkpoint_path.exists():
         state = ckpt.load(checkpoint_path)
         saved = Config.from_dict(state["config"])
-        if "policy_head" not in state["config"].get("sac", {}):
-            # A run from before sac.policy_head had the flat head, which "auto" would no
-            # longer build on primitives: it goes on with the head it was trained with.
-            saved.sac.policy_head = "flat"
-            if cfg.sac.policy_head == "auto":
-                cfg.sac.policy_head = "flat"
-        _check_recorded(saved, checkpoint_path)
-        cfg = _check_resume_config(saved, cfg)
+        given = copy.deepcopy(run.config)
+        # Settings a run from before they existed ran with (``AlgorithmSpec.legacy``: SAC's
+        # flat head before sac.policy_head), on the saved config, and on the given one where it
+        # asks for the default, so that it does not count as a change.
+        apply_legacy(state["config"], saved)
+        apply_legacy(state["config"], given, where_default=True)
+        saved_run = resolve_run(saved)
+        _check_recorded(saved_run, checkpoint_path)
+        run = _check_resume_config(saved_run, run.replace(given))
     elif checkpoint_path.exists():
         raise ConfigError(f"{run_dir} already holds a run; pass --resume to continue it or choose "
                           "another --out")
     else:
-        cfg = record_representation(cfg)
-    budget = frame_budget(cfg)
+        run = record_representation(run)
+    cfg = run.config
+    budget = run.frame_budget
 
     device = configure_torch(cfg)
     seed_everything(cfg.seed)
-    env = make_env(cfg)
+    env = make_env(run)
     spec = agent_spec(env)
-    algo = build_trainer(cfg, env, spec, device)
+    algo = build_trainer(run, env, spec, device)
     elapsed = 0.0
     if state is not None:
         restore(algo, state)
@@ -253,8 +268,8 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None,
         if resume and state is None:
             announce(f"--resume: no checkpoint in {run_dir}; starting from frame 0")
         if budget != cfg.frames:
-            steps = "ppo.num_steps" if cfg.algo.name == "ppo" else "sac.steps_per_iteration"
-            per = iteration_frames(cfg)
+            steps = f"{run.algorithm.name}.{run.algorithm.steps_key}"
+            per = run.iteration_frames
             announce(f"--frames {cfg.frames:,} rounded up to {budget:,}: training runs whole "
                      f"iterations of {per:,} frames (env.num_envs {cfg.env.num_envs} x "
                      f"{steps} {per // cfg.env.num_envs})")
@@ -264,7 +279,7 @@ def train(cfg: Config, resume: bool = False, stop_after: int | None = None,
     logger = Logger(run_dir, budget, tensorboard=cfg.log.tensorboard,
                     progress=cfg.log.progress,
                     resume_update=algo.iterations if state is not None else None,
-                    start_frames=algo.global_step, algorithm=cfg.algo.name)
+                    start_frames=algo.global_step, columns=run.algorithm.columns)
     if state is not None:
         logger.load_state(state["episodes"])
 

@@ -26,7 +26,14 @@ from typing import Any
 # loaded. ``variants`` is imported here, not lazily: importing the submodule would otherwise bind
 # the package attribute ``variants`` to the module instead of the function.
 from lotus.representation.config import ROUTES, RepresentationConfig
-from lotus.representation.variants import ADDONS, variant, variants
+from lotus.representation.variants import (
+    ADDONS,
+    MethodSpec,
+    method_spec,
+    register_addon,
+    variant,
+    variants,
+)
 
 _LAZY = {
     **dict.fromkeys(("PAIRS", "bisimulation_loss", "permutation_pairs", "w2_diag_gaussian",
@@ -54,6 +61,7 @@ __all__ = [
     "ROUTES",
     "TLPG_SIGNALS",
     "LatentDynamics",
+    "MethodSpec",
     "RepresentationBatch",
     "RepresentationConfig",
     "TaskPolicy",
@@ -61,8 +69,10 @@ __all__ = [
     "bisimulation_loss",
     "clipped_tlpg_loss",
     "discounted_returns",
+    "method_spec",
     "next_step",
     "permutation_pairs",
+    "register_addon",
     "tlpg_loss",
     "tlpg_signal",
     "total",

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable, Collection
+from dataclasses import dataclass
 
 from lotus.representation.config import RepresentationConfig
 
@@ -46,9 +47,60 @@ def variants(encoders: Collection[str] | None = None) -> list[str]:
     return ["rgtn", *ADDONS, *(f"{e}+{a}" for e in names for a in ADDONS)]
 
 
-def variant(name: str, encoders: Collection[str] | None = None
-            ) -> tuple[str, RepresentationConfig | None]:
-    """``(encoder_name, RepresentationConfig | None)`` for a variant name.
+@dataclass(frozen=True, kw_only=True)
+class MethodSpec:
+    """A run's method: the task encoder and the representation add-on over it (``addon``, a
+    key of ``ADDONS``, with its ``representation`` settings; ``None`` for the encoder alone,
+    trained by the RL loss). The run config's ``method`` key names the add-on; its
+    ``encoder.name`` may name both at once (``rgcn+lotus``, or ``lotus`` for ``rgtn+lotus``)."""
+
+    encoder: str
+    addon: str | None = None
+    representation: RepresentationConfig | None = None
+
+    @property
+    def name(self) -> str:
+        """``<encoder>+<addon>``, or the encoder alone."""
+        return f"{self.encoder}+{self.addon}" if self.addon else self.encoder
+
+    def with_method(self, method: str | None) -> MethodSpec:
+        """This method with the add-on ``method`` (the config's ``method`` key: an add-on name,
+        ``none`` for the encoder alone, or ``None``: as the encoder's name says). An add-on
+        other than the one the encoder's name already gives is an error, as is one on the
+        ``none`` encoder."""
+        if method is None:
+            return self
+        key = method.strip().lower()
+        addon = None if key in ("none", "") else key
+        if addon is not None and addon not in ADDONS:
+            raise ValueError(f"unknown method {method!r}; expected one of {list(ADDONS)} or "
+                             "none (the encoder alone)")
+        if self.addon is not None and addon != self.addon:
+            raise ValueError(f"encoder name {self.name!r} names the add-on {self.addon!r} "
+                             f"already, and method is {method!r}: give one of them")
+        if addon is not None and self.encoder == "none":
+            raise ValueError(f"method {method!r}: the 'none' encoder has no task representation "
+                             "for TLPG to act on")
+        representation = ADDONS[addon]() if addon is not None else None
+        return MethodSpec(encoder=self.encoder, addon=addon, representation=representation)
+
+
+def register_addon(name: str, settings: Callable[[], RepresentationConfig],
+                   replace: bool = False) -> None:
+    """A new add-on variant: ``method=<name>`` (or ``<encoder>+<name>``) then runs the LOTUS
+    add-on with ``settings()``."""
+    key = name.strip().lower()
+    if not key or "+" in key or key == "none":
+        raise ValueError(f"add-on name {name!r}: expected a word without '+', not 'none'")
+    if key in ADDONS and not replace:
+        raise ValueError(f"add-on {name!r} is registered already")
+    ADDONS[key] = settings
+
+
+def method_spec(name: str, method: str | None = None,
+                encoders: Collection[str] | None = None) -> MethodSpec:
+    """The ``MethodSpec`` of encoder name ``name`` (an encoder, an add-on alone for RGTN with
+    it, or ``<encoder>+<addon>``), with ``method`` applied (``MethodSpec.with_method``).
 
     ``encoders`` are the valid encoder names; by default ``lotus.encoders.available()``
     (imported here only, so ``lotus.representation`` itself needs nothing but torch).
@@ -59,7 +111,8 @@ def variant(name: str, encoders: Collection[str] | None = None
         raise ValueError(f"unknown agent variant {name!r}")
     key = name.strip().lower()
     if key in ADDONS:
-        return _DEFAULT_ENCODER, ADDONS[key]()
+        return MethodSpec(encoder=_DEFAULT_ENCODER, addon=key,
+                          representation=ADDONS[key]()).with_method(method)
     known = _encoders(encoders)
     encoder, plus, addon = key.partition("+")
     if encoder not in known or (plus and addon not in ADDONS):
@@ -67,11 +120,20 @@ def variant(name: str, encoders: Collection[str] | None = None
                          f"encoder {sorted(known)}, or <encoder>+<addon> with addon in "
                          f"{list(ADDONS)}")
     if not plus:
-        return encoder, None
+        return MethodSpec(encoder=encoder).with_method(method)
     if encoder == "none":
         raise ValueError(f"agent variant {name!r}: the 'none' encoder has no task representation "
                          "for TLPG to act on")
-    return encoder, ADDONS[addon]()
+    return MethodSpec(encoder=encoder, addon=addon,
+                      representation=ADDONS[addon]()).with_method(method)
+
+
+def variant(name: str, encoders: Collection[str] | None = None
+            ) -> tuple[str, RepresentationConfig | None]:
+    """``(encoder_name, RepresentationConfig | None)`` for a variant name (``method_spec``'s
+    encoder and add-on settings)."""
+    spec = method_spec(name, encoders=encoders)
+    return spec.encoder, spec.representation
 
 
 # The encoders ``lotus.encoders`` registers itself (a test checks that they agree). Checking a name

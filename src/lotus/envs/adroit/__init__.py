@@ -16,9 +16,6 @@ from __future__ import annotations
 
 from lotus.envs.adroit.package import AdroitMissing
 from lotus.envs.adroit.registration import (
-    FACTORIES,
-    VEC_FACTORIES,
-    adroit_factories,
     make_adroit_door_task,
     make_adroit_door_task_vec,
     register_adroit_envs,
@@ -35,14 +32,11 @@ _LAZY = {
 __getattr__ = lazy_getattr(__name__, _LAZY)
 
 __all__ = [
-    "FACTORIES",
     "PROPOSITIONS",
     "TASK",
-    "VEC_FACTORIES",
     "AdroitDoorEnv",
     "AdroitDoorVec",
     "AdroitMissing",
-    "adroit_factories",
     "make_adroit_door_task",
     "make_adroit_door_task_vec",
     "register_adroit_envs",

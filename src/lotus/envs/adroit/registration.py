@@ -13,13 +13,12 @@ F door_open))``; any sampler, formula or formula text over its propositions), ``
                               vectorization_mode="vector_entry_point")
 
 The training config names it ``adroit_door`` (``lotus train --env adroit_door``;
-:data:`FACTORIES`, :data:`VEC_FACTORIES`). Without gymnasium-robotics, making one raises
+its spec is in :mod:`lotus.env_specs`). Without gymnasium-robotics, making one raises
 :class:`~lotus.envs.adroit.package.AdroitMissing`, which names the package.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from lotus.env_ids import ADROIT_ENV_IDS, register
@@ -55,14 +54,11 @@ def make_adroit_door_task_vec(num_envs: int = 8, task: TaskSpec | None = None, *
                       task_reward=task_reward, timeout_terminal=timeout_terminal)
 
 
-# Config names (``env.name``) -> factories, for lotus.experiments.factories.
-FACTORIES: dict[str, Callable[..., Any]] = {"adroit_door": make_adroit_door_task}
-VEC_FACTORIES: dict[str, Callable[..., Any]] = {"adroit_door": make_adroit_door_task_vec}
+def propositions_of(name: str, **options: Any) -> tuple[str, ...]:
+    """The door's propositions (its ``EnvSpec.propositions``), from the label module."""
+    from lotus.envs.adroit.labels import PROPOSITIONS
 
-
-def adroit_factories(batched: bool = True) -> dict[str, Callable[..., Any]]:
-    """The config-name factories, batched (``num_envs, task, ...``) or single (``task, ...``)."""
-    return dict(VEC_FACTORIES if batched else FACTORIES)
+    return tuple(PROPOSITIONS)
 
 
 def register_adroit_envs() -> None:

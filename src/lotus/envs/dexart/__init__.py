@@ -15,9 +15,6 @@ are imported eagerly; the classes load MuJoCo on first use.
 from __future__ import annotations
 
 from lotus.envs.dexart.registration import (
-    FACTORIES,
-    VEC_FACTORIES,
-    dexart_factories,
     make_dexart_task,
     make_dexart_task_vec,
     register_dexart_envs,
@@ -39,13 +36,10 @@ __getattr__ = lazy_getattr(__name__, _LAZY)
 
 __all__ = [
     "CATEGORIES",
-    "FACTORIES",
-    "VEC_FACTORIES",
     "DexArtEnv",
     "DexArtVec",
     "ObjectInstance",
     "default_task",
-    "dexart_factories",
     "instances",
     "make_dexart_task",
     "make_dexart_task_vec",

@@ -24,13 +24,12 @@ The multi-task envs take ``progress_shaping`` and ``shaping_gamma`` too (the sha
 task's progress, :mod:`lotus.envs.shaping`; off unless given) and no ``success_bonus``.
 
 The training config names them ``toilet``, ``trashcan``, ``faucet``, ``dispenser`` and
-``toilet_multi`` ... ``dispenser_multi`` (``lotus train --env toilet``; :data:`FACTORIES`,
-:data:`VEC_FACTORIES`).
+``toilet_multi`` ... ``dispenser_multi`` (``lotus train --env toilet``; their specs are in
+:mod:`lotus.env_specs`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from functools import partial
 from typing import TYPE_CHECKING, Any
 
@@ -122,24 +121,13 @@ make_faucet_multi_task, make_faucet_multi_task_vec = _bound_multi(
 make_dispenser_multi_task, make_dispenser_multi_task_vec = _bound_multi(
     "dispenser_multi", "lotus/Dispenser-Multi-v0", value="dispenser")
 
-# Config names (``env.name``) -> factories, for lotus.experiments.factories.
-FACTORIES: dict[str, Callable[..., Any]] = {
-    "toilet": make_toilet_task, "trashcan": make_trashcan_task,
-    "faucet": make_faucet_task, "dispenser": make_dispenser_task,
-    "toilet_multi": make_toilet_multi_task, "trashcan_multi": make_trashcan_multi_task,
-    "faucet_multi": make_faucet_multi_task, "dispenser_multi": make_dispenser_multi_task,
-}
-VEC_FACTORIES: dict[str, Callable[..., Any]] = {
-    "toilet": make_toilet_task_vec, "trashcan": make_trashcan_task_vec,
-    "faucet": make_faucet_task_vec, "dispenser": make_dispenser_task_vec,
-    "toilet_multi": make_toilet_multi_task_vec, "trashcan_multi": make_trashcan_multi_task_vec,
-    "faucet_multi": make_faucet_multi_task_vec, "dispenser_multi": make_dispenser_multi_task_vec,
-}
+def propositions_of(name: str, **options: Any) -> tuple[str, ...]:
+    """The propositions of env ``name`` (``toilet`` ... or ``toilet_multi`` ...; its
+    ``EnvSpec.propositions``), from the label module: no MuJoCo."""
+    from lotus.envs.dexart.labels import multi_propositions, propositions
 
-
-def dexart_factories(batched: bool = True) -> dict[str, Callable[..., Any]]:
-    """The config-name factories, batched (``num_envs, task, ...``) or single (``task, ...``)."""
-    return dict(VEC_FACTORIES if batched else FACTORIES)
+    category, multi, _ = name.partition("_multi")
+    return tuple(multi_propositions(category) if multi else propositions(category))
 
 
 def register_dexart_envs() -> None:

@@ -24,12 +24,9 @@ from __future__ import annotations
 
 from lotus.envs.lazy import lazy_getattr
 from lotus.envs.robosuite.registration import (
-    FACTORIES,
-    VEC_FACTORIES,
     make_robosuite_task,
     make_robosuite_task_vec,
     register_robosuite_envs,
-    robosuite_factories,
 )
 from lotus.envs.robosuite.suite import RobosuiteMissing
 
@@ -46,9 +43,7 @@ _LAZY = {
 __getattr__ = lazy_getattr(__name__, _LAZY)
 
 __all__ = [
-    "FACTORIES",
     "TASKS",
-    "VEC_FACTORIES",
     "PrimitiveRobosuiteEnv",
     "PrimitiveWorld",
     "RobosuiteEnv",
@@ -59,5 +54,4 @@ __all__ = [
     "make_robosuite_task_vec",
     "propositions",
     "register_robosuite_envs",
-    "robosuite_factories",
 ]

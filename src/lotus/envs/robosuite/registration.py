@@ -19,12 +19,11 @@ calls, default 150) in place of ``episode_length``. Without robosuite installed,
 :class:`~lotus.envs.robosuite.suite.RobosuiteMissing`, which names the extra.
 
 The training config names them ``stack``, ``cleanup``, ``nut_assembly``, ``peg_insertion``
-(``lotus train --env cleanup``; :data:`FACTORIES`, :data:`VEC_FACTORIES`).
+(``lotus train --env cleanup``; their specs are in :mod:`lotus.env_specs`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from functools import partial
 from typing import TYPE_CHECKING, Any
 
@@ -97,20 +96,12 @@ make_nut_assembly_task, make_nut_assembly_task_vec = _bound("nut_assembly", "lot
 make_peg_insertion_task, make_peg_insertion_task_vec = _bound("peg_insertion",
                                                               "lotus/PegInsertion-v0")
 
-# Config names (``env.name``) -> factories, for lotus.experiments.factories.
-FACTORIES: dict[str, Callable[..., Any]] = {
-    "stack": make_stack_task, "cleanup": make_cleanup_task,
-    "nut_assembly": make_nut_assembly_task, "peg_insertion": make_peg_insertion_task,
-}
-VEC_FACTORIES: dict[str, Callable[..., Any]] = {
-    "stack": make_stack_task_vec, "cleanup": make_cleanup_task_vec,
-    "nut_assembly": make_nut_assembly_task_vec, "peg_insertion": make_peg_insertion_task_vec,
-}
+def propositions_of(name: str, **options: Any) -> tuple[str, ...]:
+    """The propositions of robosuite task ``name`` (its ``EnvSpec.propositions``), from the
+    label module: no robosuite."""
+    from lotus.envs.robosuite.labels import propositions
 
-
-def robosuite_factories(batched: bool = True) -> dict[str, Callable[..., Any]]:
-    """The config-name factories, batched (``num_envs, task, ...``) or single (``task, ...``)."""
-    return dict(VEC_FACTORIES if batched else FACTORIES)
+    return tuple(propositions(name))
 
 
 def register_robosuite_envs() -> None:

@@ -54,6 +54,14 @@ def make_zone_task_vec(num_envs: int = 16, task: TaskSpec = DEFAULT_TASK, *,
     return VecTaskEnv(zone_vec, task, task_reward=task_reward, timeout_terminal=timeout_terminal)
 
 
+def propositions_of(name: str, **options: Any) -> tuple[str, ...]:
+    """ZoneEnv's propositions under ``options`` (its ``EnvSpec.propositions``), from its
+    config alone: no MuJoCo."""
+    from lotus.envs.zones.config import ZoneConfig
+
+    return tuple(ZoneConfig.from_options(**options).propositions)
+
+
 def register_zone_envs() -> None:
     """Register the ZoneEnv ids with Gymnasium (``import lotus`` already does; safe to repeat)."""
     register(ZONE_ENV_IDS)

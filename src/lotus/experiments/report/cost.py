@@ -18,9 +18,11 @@ run. On CUDA ``cuda_peak_allocated_mb`` / ``cuda_peak_reserved_mb`` are
 paper's GPU memory).
 
 Settings: as ``lotus train --env ENV``: the Config defaults (the published LetterWorld PPO
-settings), then the environment's preset (``lotus.experiments.config.ENV_PRESETS``: LetterWorld's
+settings), then the environment's preset (its ``EnvSpec``, ``lotus.env_specs``: LetterWorld's
 fixed map and agent-centred view; ZoneEnv's PPO settings), then ``--config [ENV=]FILE``, then the
-``key=value`` overrides (every run). The training tasks are the task type's i.i.d. split.
+``key=value`` overrides (every run). The training tasks are the task type's i.i.d. split. The
+algorithm is the config's (``algo.name``, PPO by default), built through its ``AlgorithmSpec``
+as training builds it; an "update" is one of its iterations.
 """
 
 from __future__ import annotations
@@ -43,8 +45,8 @@ COST_COLUMNS = ("env", "task_type", "encoder", "device", "updates", "warmup", "f
 def build_config(env: str, task_type: str, encoder: str, config_file: str | None,
                  overrides: Sequence[str], device: str, seed: int):
     """The run's Config and a one-line description of where its settings come from."""
+    from lotus.env_specs import env_spec
     from lotus.experiments.config import (
-        ENV_PRESETS,
         apply_overrides,
         load_file,
         update,
@@ -54,7 +56,9 @@ def build_config(env: str, task_type: str, encoder: str, config_file: str | None
     from lotus.ltl.splits import splits
 
     cfg = with_preset(env)  # as `lotus train --env ENV`: the environment's published settings
-    source = f"Config defaults + ENV_PRESETS[{env!r}]" if env in ENV_PRESETS else "Config defaults"
+    spec = env_spec(env)
+    source = (f"Config defaults + the preset of env {spec.name!r}" if spec is not None
+              else "Config defaults")
     if config_file:
         update(cfg, load_file(config_file))
         source += f" + {config_file}"
@@ -73,9 +77,10 @@ def measure(job: dict[str, Any]) -> dict[str, Any]:
     """One measurement (run in a fresh process): build, ``warmup`` + ``updates`` PPO updates."""
     import torch
 
+    from lotus.experiments.config import resolve_run
     from lotus.experiments.factories import (
         agent_spec,
-        build_ppo,
+        build_trainer,
         configure_torch,
         make_env,
         seed_everything,
@@ -89,32 +94,37 @@ def measure(job: dict[str, Any]) -> dict[str, Any]:
         cfg, row["settings"] = build_config(job["env"], job["task_type"], job["encoder"],
                                             job.get("config"), job["overrides"], job["device"],
                                             job["seed"])
+        run = resolve_run(cfg)
         device = configure_torch(cfg)
         cuda = device.type == "cuda"
         if cuda:
             torch.cuda.reset_peak_memory_stats(device)
         seed_everything(cfg.seed)
-        env = make_env(cfg)
+        env = make_env(run)
         # With LOTUS's add-on: its losses are part of the update's cost.
-        ppo = build_ppo(cfg, env, agent_spec(env), device)
-        ppo.reset(seed=cfg.seed)
+        algo = build_trainer(run, env, agent_spec(env), device)
+        algo.reset(seed=cfg.seed)
         times = []
         for i in range(job["warmup"] + job["updates"]):
             if cuda:
                 torch.cuda.synchronize(device)
             start = time.perf_counter()
-            ppo.iterate()
+            algo.iterate()
             if cuda:  # kernels are asynchronous: wait for them before reading the clock
                 torch.cuda.synchronize(device)
             if i >= job["warmup"]:
                 times.append(time.perf_counter() - start)
-        frames = cfg.ppo.num_steps * cfg.env.num_envs
+        frames = run.iteration_frames
         mean = statistics.fmean(times)
+        section = run.section
         row.update(frames_per_update=frames, seconds_per_update=mean,
                    seconds_per_update_std=statistics.pstdev(times) if len(times) > 1 else 0.0,
                    fps=frames / mean, threads=cfg.threads, num_envs=cfg.env.num_envs,
-                   num_steps=cfg.ppo.num_steps, epochs=cfg.ppo.epochs,
-                   batch_size=cfg.ppo.batch_size)
+                   # the algorithm's steps per iteration (PPO: ppo.num_steps) and, where its
+                   # settings have them, its epochs and minibatch size
+                   num_steps=run.algorithm.steps_per_iteration(section),
+                   epochs=getattr(section, "epochs", ""),
+                   batch_size=getattr(section, "batch_size", ""))
         if cuda:
             row["cuda_peak_allocated_mb"] = torch.cuda.max_memory_allocated(device) / 2**20
             row["cuda_peak_reserved_mb"] = torch.cuda.max_memory_reserved(device) / 2**20
