@@ -258,18 +258,12 @@ def test_a_signal_checkpoints_and_the_run_resumes_from_there(case: str, tmp_path
 
 
 def test_the_torch_free_name_lists_agree_with_the_registries() -> None:
-    """preflight checks names against lists written out (so that it imports nothing heavy):
-    they must be the registries' names."""
+    """preflight checks encoder names against a list written out (so that it imports nothing
+    heavy): it must be the registry's names. The env names are the env specs' own."""
     from lotus.encoders import available
-    from lotus.envs.robosuite.registration import FACTORIES
-    from lotus.experiments.factories import _env_factories
-    from lotus.experiments.preflight import ENV_NAMES
-    from lotus.extras import ROBOSUITE_ENVS
     from lotus.representation.variants import BUILTIN_ENCODERS
 
-    assert set(ENV_NAMES) == set(_env_factories())
     assert set(BUILTIN_ENCODERS) == set(available())
-    assert set(ROBOSUITE_ENVS) == set(FACTORIES)
 
 
 @pytest.mark.parametrize("env, options", [
@@ -294,13 +288,14 @@ def test_the_propositions_found_without_building_are_the_envs(env: str, options:
 def test_every_envs_own_preset_passes_the_checks() -> None:
     """No false refusal: each env's published settings (its preset task or sampler), under PPO,
     and under SAC where the actions are continuous."""
+    from lotus.env_specs import env_specs
     from lotus.experiments.config import resolve
-    from lotus.experiments.preflight import DISCRETE_ENVS, ENV_NAMES, preflight
+    from lotus.experiments.preflight import preflight
 
-    for env in ENV_NAMES:
-        preflight(resolve(overrides=[f"env.name={env}"]))
-        if env not in DISCRETE_ENVS:
-            preflight(resolve(overrides=[f"env.name={env}", "algo.name=sac"]))
+    for spec in env_specs():
+        preflight(resolve(overrides=[f"env.name={spec.name}"]))
+        if spec.actions == "box":
+            preflight(resolve(overrides=[f"env.name={spec.name}", "algo.name=sac"]))
     preflight(resolve(overrides=["env.name=zones", "env.tasks=Eventually_1_2_1_2"]))
 
 

@@ -244,11 +244,11 @@ def test_batched_envs_match_single_envs_seeded_alike_and_auto_reset() -> None:
 
 
 def test_lotus_train_env_adroit_door_trains_on_the_door_task_by_default() -> None:
+    from lotus.env_specs import env_spec
     from lotus.experiments.config import resolve
-    from lotus.experiments.factories import _env_factories
 
     assert resolve(overrides=["env.name=adroit_door"]).env.tasks == lab.TASK
-    assert "adroit_door" in _env_factories() and "adroit_door" in _env_factories(batched=False)
+    assert env_spec("adroit_door") is env_spec("lotus/AdroitDoor-v0")
 
 
 def test_without_gymnasium_robotics_the_error_names_the_package() -> None:

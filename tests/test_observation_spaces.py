@@ -73,9 +73,9 @@ def test_zoneenv_bounds_its_magnetometer_and_lidar() -> None:
 ])
 def test_manipulation_envs_bound_what_is_bounded(name: str, index: int, low: float,
                                                  high: float, moves: bool) -> None:
-    from lotus.experiments.factories import _env_factories
+    from lotus.env_specs import env_spec
 
-    env = _env_factories(batched=False)[name](episode_length=40)  # its default task
+    env = env_spec(name).make(episode_length=40)  # its default task
     box = env.observation_space["obs"]
     assert (box.low[index], box.high[index]) == (low, high)
     finite = np.isfinite(box.low)

@@ -6,9 +6,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from lotus.env_ids import ENV_IDS
-from lotus.envs.robosuite import robosuite_factories
-from lotus.experiments.factories import _env_factories
+from lotus.env_specs import env_names, env_spec
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 
@@ -23,12 +21,12 @@ def table_rows() -> list[list[str]]:
 
 def test_the_table_lists_every_env_the_cli_accepts_once() -> None:
     names = [re.fullmatch(r"`(\w+)`", row[0]).group(1) for row in table_rows()]
-    assert names == list(_env_factories())
+    assert names == list(env_names())
 
 
 def test_each_env_names_its_extra_and_a_speed() -> None:
-    needs_robosuite = set(robosuite_factories(True))
     for name, _world, env_id, _actions, extra, speed in table_rows():
-        assert extra == ("`robosuite`" if name.strip("`") in needs_robosuite else "none"), name
-        assert env_id.strip("`") in ENV_IDS, name
+        spec = env_spec(name.strip("`"))
+        assert extra == (f"`{spec.extra}`" if spec.extra else "none"), name
+        assert env_id.strip("`") == spec.gym_id, name
         assert re.search(r"\d", speed) or speed.startswith("not measured"), name

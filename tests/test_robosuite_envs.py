@@ -433,8 +433,8 @@ def test_without_the_extra_the_error_names_it() -> None:
         import gymnasium as gym
         import lotus
         from lotus.envs.robosuite import RobosuiteMissing
-        from lotus.experiments.factories import _env_factories
-        assert {"stack", "cleanup"} <= set(_env_factories())
+        from lotus.env_specs import env_names
+        assert {"stack", "cleanup"} <= set(env_names())
         try:
             gym.make("lotus/Cleanup-v0")
         except RobosuiteMissing as error:

@@ -13,9 +13,9 @@ import torch
 
 import lotus.api
 from lotus.cli.commands import train_main
+from lotus.experiments.algorithms import algorithm
 from lotus.experiments.config import Config, ConfigError, resolve
 from lotus.experiments.factories import agent_spec, build_trainer, make_env, seed_everything
-from lotus.experiments.logger import ALGORITHM_COLUMNS
 from lotus.experiments.train import train
 from lotus.ltl.formula import formulas_by_ids
 from lotus.rl.sac import SAC, SACAgent
@@ -103,7 +103,7 @@ def test_a_sac_run_logs_its_statistics_and_resumes_bit_identically(tmp_path):
     assert (full.frames, full.updates) == (480, 12)
     log = rows(tmp_path / "full")
     header = list(log[0])
-    for column in ALGORITHM_COLUMNS["sac"]:
+    for column in algorithm("sac").columns:
         assert column in header, column
     assert "policy_loss" not in header  # PPO's columns are PPO's
     # The first rows (random actions, no gradient step) are widened with blanks, not lost.

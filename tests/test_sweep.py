@@ -182,8 +182,9 @@ def test_the_shipped_sweep_files_are_valid(path: Path) -> None:
     import numpy as np
 
     from lotus import encoders
+    from lotus.env_specs import env_spec
     from lotus.envs.tasks import check_task
-    from lotus.experiments.config import ENV_PRESETS, resolve_variant
+    from lotus.experiments.config import resolve_variant
     from lotus.experiments.sweep_spec import INSTANCE_SPLITS, load_sweep
     from lotus.ltl.splits import env_propositions, split_sampler, splits
     from lotus.ltl.vocabulary import Vocabulary
@@ -198,7 +199,7 @@ def test_the_shipped_sweep_files_are_valid(path: Path) -> None:
     if spec.env in INSTANCE_SPLITS:  # one task, the category's own; splits are object sets
         for run in runs:
             cfg = run.build_config()
-            assert cfg.env.tasks == ENV_PRESETS[spec.env]["env"]["tasks"]
+            assert cfg.env.tasks == env_spec(spec.env).default_task
             assert run.task_type == spec.env
         return
     vocab = Vocabulary(env_propositions(spec.env))

@@ -11,13 +11,14 @@ import numpy as np
 import pytest
 
 from lotus.cli import main
-from lotus.experiments.config import ENV_PRESETS, ConfigError
+from lotus.env_specs import env_spec
+from lotus.experiments.config import ConfigError
 from lotus.experiments.sweep import run_one, run_sweep
 from lotus.experiments.sweep_spec import parse_sweep
 
 pytest.importorskip("gymnasium_robotics")
 
-FAUCET_TASK = ENV_PRESETS["faucet"]["env"]["tasks"]
+FAUCET_TASK = env_spec("faucet").default_task
 SWEEP = {"name": "hand", "env": "faucet", "encoders": ["none"], "seeds": [1], "frames": 32,
          "base": {"env": {"num_envs": 2, "options": {"episode_length": 8}},
                   "ppo": {"num_steps": 16, "batch_size": 32, "epochs": 1},
