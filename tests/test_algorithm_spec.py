@@ -176,12 +176,12 @@ def test_the_toy_resumes_bit_identically_and_loads(toy, tmp_path: Path) -> None:
 
 
 def test_the_toys_settings_are_checked_by_its_spec(toy, tmp_path: Path) -> None:
-    with pytest.raises(ConfigError, match="'toy.steps'"):
+    with pytest.raises(ConfigError, match=r"'toy\.steps'"):
         resolve(overrides=["algo.name=toy", "toy.steps=0"])
-    with pytest.raises(ConfigError, match="unknown config key 'toy.nope'"):
+    with pytest.raises(ConfigError, match=r"unknown config key 'toy\.nope'"):
         resolve(overrides=["algo.name=toy", "toy.nope=1"])
     # A toy key set while another algorithm runs would do nothing: refused, naming it.
-    with pytest.raises(ConfigError, match="'toy.lr' is set, but algo.name is 'ppo'"):
+    with pytest.raises(ConfigError, match=r"'toy\.lr' is set, but algo\.name is 'ppo'"):
         resolve(overrides=["toy.lr=0.5"])
     # The env's action type against the spec's, before anything is built.
     from lotus.experiments.preflight import preflight
@@ -200,6 +200,6 @@ def test_the_cli_help_lists_a_registered_algorithm(toy, capsys) -> None:
 
 
 def test_an_unknown_algorithm_names_the_key() -> None:
-    with pytest.raises(ConfigError, match="config key 'algo.name': expected one of ppo, sac, "
-                                          "got 'toy'"):
+    with pytest.raises(ConfigError, match=r"config key 'algo\.name': expected one of ppo, "
+                                          r"sac, got 'toy'"):
         resolve(overrides=["algo.name=toy"])

@@ -180,10 +180,11 @@ def rollout_with_rewards(cfg: Config, tries: int = 20) -> tuple[PPO, dict]:
 
 def full_minibatch(ppo: PPO, batch: dict) -> Minibatch:
     size = ppo.buffer.num_steps * ppo.buffer.num_envs
-    return Minibatch(torch.arange(size), batch["obs"], ppo.buffer.tasks.reshape(size),
-                     batch["actions"], batch["log_probs"], batch["values"],
-                     batch["advantages"], batch["returns"], batch["rewards"], batch["ends"],
-                     dict(batch["extras"]))
+    return Minibatch(index=torch.arange(size), obs=batch["obs"],
+                     tasks=ppo.buffer.tasks.reshape(size), actions=batch["actions"],
+                     log_probs=batch["log_probs"], values=batch["values"],
+                     advantages=batch["advantages"], returns=batch["returns"],
+                     rewards=batch["rewards"], ends=batch["ends"], extras=dict(batch["extras"]))
 
 
 def grads(params) -> list[torch.Tensor]:

@@ -34,7 +34,7 @@ def run(tmp_path_factory):
 @pytest.fixture(scope="module")
 def recorded(run):
     """The same evaluation with and without a recorder of its first 3 episodes."""
-    recorder = EpisodeRecorder(3)
+    recorder = EpisodeRecorder(episodes=3)
     kwargs = {"tasks": "F a & F b", "episodes": 8, "seed": 2, "keep_episodes": True}
     with torch.inference_mode():
         plain = evaluate(run.agent, run.config, **kwargs)

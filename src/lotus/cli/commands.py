@@ -209,7 +209,7 @@ def eval_main(argv: Sequence[str]) -> int:
         from lotus.experiments.record import EpisodeRecorder, write_episodes
 
         # The GIF's episodes are the evaluation's own (the first episode of envs 0..k-1).
-        recorder = EpisodeRecorder(args.record_episodes)
+        recorder = EpisodeRecorder(episodes=args.record_episodes)
     result = trained.evaluate(tasks=args.tasks, episodes=args.episodes, seed=args.seed,
                               num_envs=args.num_envs, deterministic=args.deterministic,
                               keep_episodes=args.keep_episodes, env_options=env_options,

@@ -37,7 +37,7 @@ INPUT_KINDS = ("graph", "tokens", "none")
 READOUTS = ("root", "mean")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class GraphInputs:
     """Formula graphs as torch tensors (PyG's ``x``/``edge_index`` naming): a disjoint union of
     trees, or (``node_graph is None``) the DAG of their distinct sub-formulas (``dag_inputs``).

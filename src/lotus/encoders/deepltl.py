@@ -61,7 +61,7 @@ _PATH_CACHE_SIZE: Final = 100_000
 POOLS: Final = ("sum", "mean")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class PathInputs:
     """A batch of distinct paths as tensors: distinct labels, distinct sets, reversed steps."""
 

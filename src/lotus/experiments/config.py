@@ -62,7 +62,7 @@ class AgentConfig:
     task_grad: str = "rl"  # which losses reach the encoder: rl | none
 
 
-@dataclass
+@dataclass(kw_only=True)
 class RepresentationSection:
     """Overrides of the LOTUS add-on's settings (``lotus.representation.RepresentationConfig``),
     applied when the method has a representation add-on (``method=lotus``, or ``encoder.name``
@@ -118,7 +118,7 @@ def _algorithm_sections() -> dict[str, Any]:
     return {name: algorithm(name).config_class() for name in algorithm_names()}
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Config:
     """A run's settings. Besides the fields below, each registered algorithm has its section
     of settings under its name (``cfg.ppo``, ``cfg.sac``; ``lotus.experiments.algorithms``):

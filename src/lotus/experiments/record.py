@@ -50,7 +50,7 @@ def _pad(frames: list[np.ndarray]) -> list[np.ndarray]:
     return out
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Recording:
     """What :func:`write_episodes` wrote: the file, the episodes (``(env, episode)`` of the
     evaluation's records), how many frames of how many it kept (every ``stride``-th) and its
@@ -81,7 +81,7 @@ class Recording:
                 f"{every} ({self.frames} of {self.of_frames}), {self.bytes / 1e6:.1f} MB")
 
 
-@dataclass
+@dataclass(kw_only=True)
 class EpisodeRecorder:
     """Draws the first episode of envs ``0 .. episodes-1`` of a batched task env as an
     evaluation runs it (see the module docstring). ``frames``: True insists on frames, False on
@@ -196,7 +196,8 @@ def write_episodes(recorder: EpisodeRecorder, cfg: Config, path: str | Path, fps
             imageio.imwrite(path, image)
         else:
             imageio.mimsave(path, [image], fps=1)
-        return Recording(path, which, 1, 1, 1, path.stat().st_size, rendered=False)
+        return Recording(path=path, episodes=which, frames=1, of_frames=1, stride=1,
+                         bytes=path.stat().st_size, rendered=False)
     sizes = [len(recorder.images[i]) for i in order]
     flat = _pad([f for i in order for f in recorder.images[i]])  # one size for the whole file
     starts = np.cumsum([0, *sizes])
@@ -215,7 +216,8 @@ def write_episodes(recorder: EpisodeRecorder, cfg: Config, path: str | Path, fps
             break
         stride *= 2  # halves the frames, so it ends within a few tries
     kept = len(images) - fps * len(order)
-    return Recording(path, which, kept, total, stride, path.stat().st_size)
+    return Recording(path=path, episodes=which, frames=kept, of_frames=total, stride=stride,
+                     bytes=path.stat().st_size)
 
 
 def record(agent: Any, cfg: Config, path: str | Path, tasks: str | None = None,
@@ -226,7 +228,7 @@ def record(agent: Any, cfg: Config, path: str | Path, tasks: str | None = None,
     frames, False on the plot, None (default) tries frames first."""
     from lotus.experiments.evaluate import evaluate
 
-    recorder = EpisodeRecorder(episodes, frames)
+    recorder = EpisodeRecorder(episodes=episodes, frames=frames)
     evaluate(agent, cfg, tasks=tasks, episodes=episodes, seed=seed, num_envs=episodes,
              deterministic=deterministic, recorder=recorder)
     return write_episodes(recorder, cfg, path, fps).path

@@ -60,7 +60,7 @@ class EvalSpec:
     num_envs: int | None = None  # default: the training num_envs
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RunSpec:
     """One run of a sweep: where it lives, its config, and the splits it is evaluated on."""
 
@@ -77,7 +77,7 @@ class RunSpec:
         return validate(Config.from_dict(self.config))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SweepSpec:
     name: str
     env: str
@@ -125,8 +125,8 @@ class SweepSpec:
                 eval_splits.append((split, splits(self.env, task_type, split), {}))
             except ValueError:  # this task type has no such split (``long`` for avoidance)
                 continue
-        return RunSpec(run_id, encoder, task_type, seed, variant, cfg.to_dict(),
-                       tuple(eval_splits))
+        return RunSpec(run_id=run_id, encoder=encoder, task_type=task_type, seed=seed,
+                       variant=variant, config=cfg.to_dict(), eval_splits=tuple(eval_splits))
 
 
 def _list(data: dict[str, Any], key: str, kind: type, default: Any = None) -> tuple:

@@ -55,7 +55,7 @@ from lotus.rl.algorithm import Algorithm
 RESUMABLE_CHANGES = ("frames", "out", "device", "threads", "checkpoint_every", "log")
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Run:
     """A finished (or resumed-and-finished) training run."""
 
@@ -317,5 +317,5 @@ def train(cfg: Config | ResolvedRun, resume: bool = False, stop_after: int | Non
     finally:
         logger.close()
     # The CSV covers the whole run, also the part before a resume.
-    return Run(run_dir, cfg, algo.policy, algo.global_step, algo.iterations,
-               read_csv(logger.path), requested_frames=cfg.frames)
+    return Run(run_dir=run_dir, config=cfg, agent=algo.policy, frames=algo.global_step,
+               updates=algo.iterations, history=read_csv(logger.path), requested_frames=cfg.frames)

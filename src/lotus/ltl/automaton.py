@@ -70,7 +70,7 @@ def format_label(label: Iterable[str]) -> str:
     return "{" + ",".join(sorted(label)) + "}"
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, kw_only=True)
 class ReachAvoid:
     """One step of an accepting path (see the module docstring for the exact semantics)."""
 
@@ -258,7 +258,8 @@ class ProgressionDFA:
         row = self._rows[source]
         reach = frozenset(labels[j] for j, t in enumerate(row) if t == target)
         avoid = frozenset(labels[j] for j, t in enumerate(row) if distance[t] < 0 or t in earlier)
-        return ReachAvoid(source, target, reach, avoid, _singletons(reach), _singletons(avoid))
+        return ReachAvoid(source=source, target=target, reach_labels=reach, avoid_labels=avoid,
+                          reach=_singletons(reach), avoid=_singletons(avoid))
 
     # ----------------------------------------------------------------------- display
 

@@ -61,7 +61,7 @@ class FormulaGraph:
         return int(self.edge_type.shape[0])
 
 
-@dataclass(frozen=True, eq=False, slots=True)
+@dataclass(frozen=True, eq=False, slots=True, kw_only=True)
 class GraphBatch:
     """Distinct graphs of a batch of formulas, concatenated with node offsets.
 
@@ -86,7 +86,7 @@ class GraphBatch:
         return int(self.node_tokens.shape[0])
 
 
-@dataclass(frozen=True, eq=False, slots=True)
+@dataclass(frozen=True, eq=False, slots=True, kw_only=True)
 class DagBatch:
     """The distinct sub-formulas of a batch's distinct formulas as one DAG (see the module doc).
 
@@ -232,8 +232,9 @@ def batch_graphs(
     graphs = [to_graph(f, vocab) for f in distinct]
     if not graphs:
         empty = np.zeros(0, dtype=np.int64)
-        return GraphBatch(empty, np.zeros((2, 0), dtype=np.int64), empty.copy(), empty.copy(),
-                          empty.copy(), inverse, distinct)
+        return GraphBatch(node_tokens=empty, edge_index=np.zeros((2, 0), dtype=np.int64),
+                          edge_type=empty.copy(), node_graph=empty.copy(), roots=empty.copy(),
+                          inverse=inverse, distinct=distinct)
     n_nodes = np.fromiter((g.node_tokens.shape[0] for g in graphs), np.int64, len(graphs))
     n_edges = np.fromiter((g.edge_type.shape[0] for g in graphs), np.int64, len(graphs))
     offsets = np.zeros(len(graphs), dtype=np.int64)
@@ -385,8 +386,9 @@ def batch_dag(
     distinct, inverse = distinct_formulas(formulas)
     if not distinct:
         empty = np.zeros(0, dtype=np.int64)
-        return DagBatch(empty, np.zeros((0, 3), dtype=np.int64), np.zeros((2, 0), dtype=np.int64),
-                        empty.copy(), empty.copy(), inverse, distinct)
+        return DagBatch(node_tokens=empty, children=np.zeros((0, 3), dtype=np.int64),
+                        edge_index=np.zeros((2, 0), dtype=np.int64), edge_type=empty.copy(),
+                        roots=empty.copy(), inverse=inverse, distinct=distinct)
     registry = _dag_registry(vocab)
     add = registry.add
     found = [add(f, vocab) for f in distinct]

@@ -82,7 +82,7 @@ HEADS_INPUTS = ("sample", "mean_plus_noise", "mean")
 CLIP_GROUPINGS = ("apart", "joint")
 
 
-@dataclass
+@dataclass(kw_only=True)
 class RepresentationConfig:
     encoder_grad: str = "tlpg+bisim"  # rl | tlpg | tlpg+bisim | all
     tlpg_weight: float = 0.1

@@ -72,7 +72,7 @@ def compute_gae(
 # --------------------------------------------------------------------------- the loss
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Minibatch:
     index: torch.Tensor  # positions in the flattened rollout (t * num_envs + env)
     obs: torch.Tensor
@@ -300,12 +300,11 @@ class PPO:
             for start in range(0, size, cfg.batch_size):
                 idx = order[start:start + cfg.batch_size]
                 at = idx.to(device)
-                mb = Minibatch(
-                    idx, batch["obs"][at], tasks[idx.numpy()], batch["actions"][at],
-                    batch["log_probs"][at], batch["values"][at], batch["advantages"][at],
-                    batch["returns"][at], batch["rewards"][at], batch["ends"][at],
-                    {k: v[at] for k, v in extras.items()},
-                )
+                mb = Minibatch(index=idx, obs=batch["obs"][at], tasks=tasks[idx.numpy()],
+                               actions=batch["actions"][at], log_probs=batch["log_probs"][at],
+                               values=batch["values"][at], advantages=batch["advantages"][at],
+                               returns=batch["returns"][at], rewards=batch["rewards"][at],
+                               ends=batch["ends"][at], extras={k: v[at] for k, v in extras.items()})
                 terms, out = ppo_loss(agent, mb, cfg)
                 if self.addon is not None:
                     for name, term in self.addon.loss(AddonBatch(

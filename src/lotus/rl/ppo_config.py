@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 
-@dataclass
+@dataclass(kw_only=True)
 class PPOConfig:
     num_steps: int = 128  # steps per env per rollout
     gamma: float = 0.94

@@ -28,7 +28,7 @@ import torch
 from lotus.ltl.formula import Formula, formula_by_id
 
 
-@dataclass
+@dataclass(kw_only=True)
 class ReplayBatch:
     """A sampled batch: tensors on the learner's device, formula ids as numpy arrays (the
     encoders take ids, ``TaskEncoder.encode_ids``)."""
@@ -162,10 +162,11 @@ class ReplayBuffer:
         def tensor(a: np.ndarray) -> torch.Tensor:
             return torch.as_tensor(a[idx], device=device).float()
 
-        return ReplayBatch(idx, tensor(self.obs), self.tasks[idx], tensor(self.actions),
-                           tensor(self.rewards), tensor(self.next_obs), self.next_tasks[idx],
-                           tensor(self.terminated),
-                           {name: tensor(a) for name, a in self.extras.items()})
+        return ReplayBatch(index=idx, obs=tensor(self.obs), tasks=self.tasks[idx],
+                           actions=tensor(self.actions), rewards=tensor(self.rewards),
+                           next_obs=tensor(self.next_obs), next_tasks=self.next_tasks[idx],
+                           terminated=tensor(self.terminated),
+                           extras={name: tensor(a) for name, a in self.extras.items()})
 
     @property
     def nbytes(self) -> int:

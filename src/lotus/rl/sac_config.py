@@ -11,7 +11,7 @@ ADDON_SAMPLES = ("redraw", "replayed")
 POLICY_HEADS = ("auto", "flat", "hierarchical")
 
 
-@dataclass
+@dataclass(kw_only=True)
 class SACConfig:
     gamma: float = 0.99
     tau: float = 0.005  # Polyak rate of the target critics

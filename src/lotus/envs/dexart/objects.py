@@ -114,7 +114,7 @@ _RANGES: dict[str, dict[str, tuple[float, float]]] = {
 _UNSCALED = {"range_hi", "damping", "friction", "stiffness", "handle_pos"}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ObjectInstance:
     """One object: its category, split, index in the split, scale, handle shape and geometry."""
 
@@ -174,7 +174,8 @@ def _draw_instance(category: str, split: str, index: int,
         for key in _RESISTANCE_KEYS:
             if key in params:
                 params[key] *= resistance
-    return ObjectInstance(category, split, index, scale, shape, tuple(sorted(params.items())))
+    return ObjectInstance(category=category, split=split, index=index, scale=scale, shape=shape,
+                          params=tuple(sorted(params.items())))
 
 
 @cache

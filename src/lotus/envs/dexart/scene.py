@@ -86,7 +86,7 @@ def _look_at(pos: tuple[float, float, float], target: tuple[float, float, float]
     return [*right.tolist(), *np.cross(right, forward).tolist()]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class SceneIndex:
     """Ids in one compiled scene that the world reads every step."""
 

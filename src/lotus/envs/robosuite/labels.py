@@ -147,7 +147,7 @@ def peg_labels(env: Any) -> tuple[bool, ...]:
     return _grasped(env, env.peg), lifted, aligned, inserted
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ManipulationTask:
     """One robosuite task: the env class, its propositions, labelling and default formula."""
 
@@ -163,20 +163,24 @@ class ManipulationTask:
 
 TASKS: dict[str, ManipulationTask] = {
     "stack": ManipulationTask(
-        "stack", "Stack", ("cube_grasped", "cube_lifted", "cube_aligned", "cube_stacked"),
-        "F (cube_grasped & F (cube_lifted & F cube_stacked))", stack_labels),
+        name="stack", env_class="Stack",
+        propositions=("cube_grasped", "cube_lifted", "cube_aligned", "cube_stacked"),
+        default_task="F (cube_grasped & F (cube_lifted & F cube_stacked))",
+        labelling=stack_labels),
     "cleanup": ManipulationTask(
-        "cleanup", "Cleanup",
-        ("spamcan_grasped", "spamcan_lifted", "push_jellobox", "pnp_spamcan"),
-        "F (push_jellobox & F pnp_spamcan)", cleanup_labels),
+        name="cleanup", env_class="Cleanup",
+        propositions=("spamcan_grasped", "spamcan_lifted", "push_jellobox", "pnp_spamcan"),
+        default_task="F (push_jellobox & F pnp_spamcan)", labelling=cleanup_labels),
     "nut_assembly": ManipulationTask(
-        "nut_assembly", "NutAssemblyRound",
-        ("nut_grasped", "nut_lifted", "nut_aligned", "nut_inserted"),
-        "F (nut_grasped & F (nut_aligned & F nut_inserted))", nut_labels, settle_steps=5),
+        name="nut_assembly", env_class="NutAssemblyRound",
+        propositions=("nut_grasped", "nut_lifted", "nut_aligned", "nut_inserted"),
+        default_task="F (nut_grasped & F (nut_aligned & F nut_inserted))",
+        labelling=nut_labels, settle_steps=5),
     "peg_insertion": ManipulationTask(
-        "peg_insertion", "PegInsertion",
-        ("peg_grasped", "peg_lifted", "peg_aligned", "peg_inserted"),
-        "F (peg_grasped & F (peg_aligned & F peg_inserted))", peg_labels),
+        name="peg_insertion", env_class="PegInsertion",
+        propositions=("peg_grasped", "peg_lifted", "peg_aligned", "peg_inserted"),
+        default_task="F (peg_grasped & F (peg_aligned & F peg_inserted))",
+        labelling=peg_labels),
 }
 
 

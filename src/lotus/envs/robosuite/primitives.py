@@ -48,7 +48,7 @@ ROTATION_GAIN = 2.0  # OSC rotation action per radian of error (1 asks for 0.5 r
 YAW_RANGE = np.pi / 2  # yaw parameter 1 = a quarter turn (the gripper is symmetric under pi)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class PrimitiveConfig:
     """Where the primitives may go and when they count as there (world frame, m).
 

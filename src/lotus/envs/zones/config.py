@@ -27,7 +27,7 @@ COLOURS: dict[str, tuple[float, float, float]] = {
 DEFAULT_COLOURS = ("black", "red", "white", "yellow")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ZoneConfig:
     """Everything that shapes a ZoneEnv; ``ZoneConfig.from_options(**kw)`` checks the names.
 

@@ -20,7 +20,7 @@ from lotus.envs.zones.config import ZoneConfig
 Policy = Callable[[dict[str, Any]], np.ndarray]
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Trajectory:
     """One episode's path: ``xy float[T + 1, 2]`` from the start pose on."""
 
