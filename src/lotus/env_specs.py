@@ -127,6 +127,20 @@ def register_env_spec(spec: EnvSpec, replace: bool = False) -> EnvSpec:
     return spec
 
 
+def unregister_env_spec(name: str) -> None:
+    """Remove a registered spec and its Gymnasium ids (a test's own)."""
+    spec = _SPECS.pop(name, None)
+    if spec is None:
+        return
+    _BY_ID.pop(spec.gym_id, None)
+    import sys
+
+    gym = sys.modules.get("gymnasium")
+    if gym is not None:
+        for env_id in spec.gym_ids():
+            gym.registry.pop(env_id, None)
+
+
 def env_spec(name: str) -> EnvSpec | None:
     """The spec of ``name``: a config name (``toilet``) or its Gymnasium id
     (``lotus/Toilet-v0``); ``None`` for any other name (your own env, or a Gymnasium id of no

@@ -62,8 +62,7 @@ def _train_parser() -> argparse.ArgumentParser:
     from lotus.representation.variants import ADDONS  # torch-free
 
     p.add_argument("--method", help=f"representation add-on over the encoder ({', '.join(ADDONS)}"
-                   ", or none; --encoder rgcn+lotus is shorthand for --encoder rgcn --method "
-                   "lotus)")
+                   "; --encoder rgcn+lotus is shorthand for --encoder rgcn --method lotus)")
     p.add_argument("--algo", help=_algo_help())
     p.add_argument("--frames", help="environment frames to train for (e.g. 2e6)")
     p.add_argument("--seed", help="random seed (default 1)")

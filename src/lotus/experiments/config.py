@@ -128,8 +128,8 @@ class Config:
     env: EnvConfig = field(default_factory=EnvConfig)
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     # The representation add-on over the encoder (lotus.representation.ADDONS: lotus, tlpg,
-    # bisim, lotus_onpolicy, lotus_paper; none: the encoder alone); null: as encoder.name says
-    # (encoder.name=rgcn+lotus is shorthand for encoder.name=rgcn method=lotus).
+    # bisim, lotus_onpolicy, lotus_paper); null: as encoder.name says (encoder.name=rgcn+lotus
+    # is shorthand for encoder.name=rgcn method=lotus; a plain encoder name has no add-on).
     method: str | None = None
     agent: AgentConfig = field(default_factory=AgentConfig)
     representation: RepresentationSection = field(default_factory=RepresentationSection)
@@ -540,10 +540,8 @@ def resolve_method(cfg: Config) -> MethodSpec:
     if rcfg is None:
         if given:
             key = next(iter(given))
-            what = (f"encoder {cfg.encoder.name!r}" if cfg.method is None
-                    else f"method {cfg.method!r}")
             raise ConfigError(
-                f"config key 'representation.{key}': {what} has no "
+                f"config key 'representation.{key}': encoder {cfg.encoder.name!r} has no "
                 "representation add-on (use a variant: lotus, tlpg, bisim, lotus_onpolicy, "
                 "lotus_paper, or <encoder>+<one of those>)")
         return method

@@ -65,24 +65,23 @@ class MethodSpec:
 
     def with_method(self, method: str | None) -> MethodSpec:
         """This method with the add-on ``method`` (the config's ``method`` key: an add-on name,
-        ``none`` for the encoder alone, or ``None``: as the encoder's name says). An add-on
-        other than the one the encoder's name already gives is an error, as is one on the
-        ``none`` encoder."""
-        if method is None:
+        or ``None``: as the encoder's name says; the config reader takes ``none`` for null, so
+        the encoder alone is asked for by naming the encoder alone). An add-on other than the
+        one the encoder's name already gives is an error, as is one on the ``none`` encoder."""
+        if method is None or method.strip().lower() in ("", "none", "null"):
             return self
-        key = method.strip().lower()
-        addon = None if key in ("none", "") else key
-        if addon is not None and addon not in ADDONS:
-            raise ValueError(f"unknown method {method!r}; expected one of {list(ADDONS)} or "
-                             "none (the encoder alone)")
+        addon = method.strip().lower()
+        if addon not in ADDONS:
+            raise ValueError(f"unknown method {method!r}; expected one of {list(ADDONS)}")
         if self.addon is not None and addon != self.addon:
             raise ValueError(f"encoder name {self.name!r} names the add-on {self.addon!r} "
                              f"already, and method is {method!r}: give one of them")
-        if addon is not None and self.encoder == "none":
+        if self.encoder == "none":
             raise ValueError(f"method {method!r}: the 'none' encoder has no task representation "
                              "for TLPG to act on")
-        representation = ADDONS[addon]() if addon is not None else None
-        return MethodSpec(encoder=self.encoder, addon=addon, representation=representation)
+        if self.addon == addon:  # the shorthand said so already
+            return self
+        return MethodSpec(encoder=self.encoder, addon=addon, representation=ADDONS[addon]())
 
 
 def register_addon(name: str, settings: Callable[[], RepresentationConfig],
