@@ -43,7 +43,7 @@ def train(
     """Train an agent and return the finished ``Run`` (``run_dir``, ``config``, ``agent``,
     ``frames``, ``updates``, ``history``).
 
-    ``config``: a ``Config``, a nested mapping (``{"ppo": {"lr": 1e-3}}``), or a YAML/JSON file.
+    ``config``: a ``Config``, a nested mapping (``{"env": {"num_envs": 8}}``), or a YAML/JSON file.
     ``overrides``: ``"key=value"`` strings (``"ppo.lr=1e-3"``). ``resume``: continue the run in
     ``config.out`` from its last checkpoint.
     """

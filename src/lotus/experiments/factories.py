@@ -240,7 +240,7 @@ def build_trainer(cfg: RunLike, env: Any, spec: dict[str, Any], device: torch.de
 def build_ppo(cfg: RunLike, env: Any, spec: dict[str, Any], device: torch.device) -> PPO:
     """``build_trainer`` for a PPO config (diagnostics that reach into PPO use it)."""
     run = resolve_run(cfg)
-    if run.algorithm is not PPO_SPEC:
+    if run.algorithm.name != PPO_SPEC.name:
         raise ConfigError(f"config key 'algo.name': expected {PPO_SPEC.name} here, got "
                           f"{run.algorithm.name!r}")
     trainer = build_trainer(run, env, spec, device)
