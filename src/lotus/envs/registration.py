@@ -18,6 +18,7 @@ default ``Eventually_1_5_1_4``), ``task_reward``, ``timeout_terminal``, and the 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from lotus.env_ids import GRID_ENV_IDS, register
@@ -61,6 +62,29 @@ def make_bootcamp_vec(num_envs: int = 16, task: TaskSpec = DEFAULT_TASK, *,
     """``num_envs`` LTL bootcamps; ``world`` goes to :class:`LTLBootcampVec`."""
     return VecTaskEnv(LTLBootcampVec(num_envs, render_mode, **world), task,
                       task_reward=task_reward, timeout_terminal=timeout_terminal)
+
+
+def letterworld_propositions(name: str, **options: Any) -> tuple[str, ...]:
+    """LetterWorld's propositions under ``options`` (its ``EnvSpec.propositions``): one world
+    is built, which is numpy only."""
+    return tuple(LetterWorldVec(1, None, **options).propositions)
+
+
+def bootcamp_propositions(name: str, **options: Any) -> tuple[str, ...]:
+    """The bootcamp's propositions under ``options`` (its ``EnvSpec.propositions``)."""
+    return tuple(LTLBootcampVec(1, None, **options).propositions)
+
+
+def letterworld_option_chain(name: str, **options: Any) -> tuple[Callable[..., Any], ...]:
+    """The callables this env's options pass through, factory first (``lotus.envs.options``,
+    which reads their signatures); imports the world's module, builds nothing."""
+    return make_letterworld_task_vec, LetterWorldVec
+
+
+def bootcamp_option_chain(name: str, **options: Any) -> tuple[Callable[..., Any], ...]:
+    """The callables this env's options pass through, factory first (``lotus.envs.options``,
+    which reads their signatures); imports the world's module, builds nothing."""
+    return make_bootcamp_vec, LTLBootcampVec
 
 
 # The ids live in lotus.env_ids (registered by ``import lotus``, without importing this module).

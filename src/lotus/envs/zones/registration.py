@@ -18,6 +18,7 @@ world's :class:`~lotus.envs.zones.config.ZoneConfig` fields (``fixed_layout``, `
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from lotus.env_ids import ZONE_ENV_IDS, register
@@ -52,6 +53,23 @@ def make_zone_task_vec(num_envs: int = 16, task: TaskSpec = DEFAULT_TASK, *,
 
     zone_vec = ZoneVec(num_envs, render_mode, **world)
     return VecTaskEnv(zone_vec, task, task_reward=task_reward, timeout_terminal=timeout_terminal)
+
+
+def propositions_of(name: str, **options: Any) -> tuple[str, ...]:
+    """ZoneEnv's propositions under ``options`` (its ``EnvSpec.propositions``), from its
+    config alone: no MuJoCo."""
+    from lotus.envs.zones.config import ZoneConfig
+
+    return tuple(ZoneConfig.from_options(**options).propositions)
+
+
+def option_chain_of(name: str, **options: Any) -> tuple[Callable[..., Any], ...]:
+    """The callables this env's options pass through, factory first (``lotus.envs.options``,
+    which reads their signatures); imports the world's module, builds nothing."""
+    from lotus.envs.zones.config import ZoneConfig
+    from lotus.envs.zones.zone_vec import ZoneVec
+
+    return make_zone_task_vec, ZoneVec, ZoneConfig
 
 
 def register_zone_envs() -> None:
