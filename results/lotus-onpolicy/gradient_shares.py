@@ -69,10 +69,11 @@ def shares(run: Path) -> tuple[int, dict[str, float]]:
     rows = []
     order = torch.randperm(size, generator=torch.Generator().manual_seed(0))
     for idx in order.split(cfg.ppo.batch_size):
-        mb = Minibatch(idx, captured["obs"][idx], tasks[idx.numpy()],
-                       *(captured[k][idx] for k in ("actions", "log_probs", "values",
-                                                    "advantages", "returns", "rewards", "ends")),
-                       {k: v[idx] for k, v in captured["extras"].items()})
+        mb = Minibatch(index=idx, obs=captured["obs"][idx], tasks=tasks[idx.numpy()],
+                       **{k: captured[k][idx] for k in ("actions", "log_probs", "values",
+                                                        "advantages", "returns", "rewards",
+                                                        "ends")},
+                       extras={k: v[idx] for k, v in captured["extras"].items()})
         terms, out = ppo_loss(agent, mb, ppo.cfg)
         mean = out.task_embedding
         rep_terms = agent.addon.loss(AddonBatch(
