@@ -455,3 +455,35 @@ def test_the_rollout_cache_composes_rgtn_weights_once_until_cleared(monkeypatch)
     cache.clear()
     cache(ids[:3])
     assert len(calls) == 5  # new weights may follow a clear(): composed again
+
+
+def test_a_separate_critic_obs_net_keeps_the_value_loss_off_the_policys_features() -> None:
+    """``critic_obs_net="separate"``: the value's gradient reaches the critic's own observation
+    net and not the actor's, so a value-only step leaves the policy unchanged; the shared agent
+    (the default) draws the same weights for everything else."""
+    import gymnasium as gym
+    import numpy as np
+    import torch
+
+    from lotus import encoders
+    from lotus.ltl.vocabulary import Vocabulary
+    from lotus.rl.agent import Agent
+
+    space = gym.spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+    torch.manual_seed(0)
+    shared = Agent((5,), space, encoders.make("none", Vocabulary(["a"])), obs_net="mlp")
+    torch.manual_seed(0)
+    separate = Agent((5,), space, encoders.make("none", Vocabulary(["a"])), obs_net="mlp",
+                     critic_obs_net="separate")
+    for name, weight in shared.state_dict().items():
+        assert torch.equal(weight, separate.state_dict()[name]), name
+    obs, none = torch.randn(8, 5), torch.zeros(8, 0)
+    for agent, reaches_actor_features in ((shared, True), (separate, False)):
+        agent.zero_grad()
+        _, value = agent.heads(obs, none)
+        value.pow(2).mean().backward()
+        grads = [p.grad for p in agent.obs_net.parameters()]
+        assert any(g is not None and g.abs().sum() > 0 for g in grads) == reaches_actor_features
+    assert all(p.grad is not None for p in separate.critic_obs_net.parameters())
+    with pytest.raises(ValueError, match="agent.critic_obs_net"):
+        Agent((5,), space, encoders.make("none", Vocabulary(["a"])), critic_obs_net="own")

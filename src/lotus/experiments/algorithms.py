@@ -170,7 +170,8 @@ def _ppo_agent(parts: AgentParts) -> Any:
     obs_norm = ObsNormalizer(parts.obs_shape, ppo.clip_obs) if ppo.norm_obs else None
     return Agent(parts.obs_shape, parts.action_space, parts.encoder, obs_net=cfg.agent.obs_net,
                  actor_hidden=cfg.agent.actor_hidden, critic_hidden=cfg.agent.critic_hidden,
-                 task_grad=cfg.agent.task_grad, addon=parts.addon, obs_norm=obs_norm)
+                 task_grad=cfg.agent.task_grad, addon=parts.addon, obs_norm=obs_norm,
+                 critic_obs_net=cfg.agent.critic_obs_net)
 
 
 def _ppo(agent: Any, env: Any, run: ResolvedRun) -> Any:
@@ -227,6 +228,9 @@ def _sac_agent(parts: AgentParts) -> Any:
     from lotus.rl.sac import SACAgent
 
     cfg, sac = parts.run.config, parts.run.section
+    if cfg.agent.critic_obs_net != "shared":  # SAC's critics read the observation directly
+        raise ConfigError("config key 'agent.critic_obs_net' is a PPO agent's setting; SAC's "
+                          "critics have their own networks already: leave it 'shared'")
     try:
         return SACAgent(parts.obs_shape, parts.action_space, parts.encoder,
                         obs_net=cfg.agent.obs_net, actor_hidden=sac.actor_hidden,

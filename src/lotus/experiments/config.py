@@ -60,6 +60,7 @@ class AgentConfig:
     actor_hidden: list[int] = field(default_factory=lambda: [64, 64, 64])
     critic_hidden: list[int] = field(default_factory=lambda: [64, 64])
     task_grad: str = "rl"  # which losses reach the encoder: rl | none
+    critic_obs_net: str = "shared"  # shared | separate: the critic's own observation net
 
 
 @dataclass(kw_only=True)

@@ -25,6 +25,11 @@ from lotus.rl.networks import make_obs_net, mlp
 from lotus.rl.normalize import ObsNormalizer
 
 TASK_GRAD_CHOICES = ("rl", "none")
+# The critic reads the actor's observation features (``shared``, LTL2Action's agent), or its own
+# copy of the observation net (``separate``, as Stable-Baselines3's MLP policy and CleanRL's
+# agents): shared, the value loss moves the features the policy reads, so the policy changes in
+# an update by more than its own loss asks for.
+CRITIC_OBS_NET_CHOICES = ("shared", "separate")
 
 # LTL2Action's Gaussian head: mean 2·tanh(·) and std softplus(tanh(·)) + 1e-3, both from the
 # actor's last hidden layer. The std stays within [0.31, 1.31]: a free log std (CleanRL's) is
@@ -71,8 +76,12 @@ class Agent(nn.Module):
         task_grad: str = "rl",
         addon: TaskAddon | None = None,
         obs_norm: ObsNormalizer | None = None,
+        critic_obs_net: str = "shared",
     ) -> None:
         super().__init__()
+        if critic_obs_net not in CRITIC_OBS_NET_CHOICES:
+            raise ValueError(f"agent.critic_obs_net: expected one of {CRITIC_OBS_NET_CHOICES}, "
+                             f"got {critic_obs_net!r}")
         if task_grad not in TASK_GRAD_CHOICES:
             raise ValueError(
                 f"agent.task_grad: expected one of {TASK_GRAD_CHOICES}, got {task_grad!r}")
@@ -100,6 +109,9 @@ class Agent(nn.Module):
             self.representation = addon.module
         # A submodule only when asked for: agents without it keep their old state_dict keys.
         self.obs_norm = obs_norm
+        # Built last, so that every other weight is drawn as the shared agent's is.
+        self.critic_obs_net = (make_obs_net(obs_net, self.obs_shape)
+                               if critic_obs_net == "separate" else None)
 
     def load_state_dict(self, state_dict: Mapping[str, Any], strict: bool = True,
                         assign: bool = False) -> Any:
@@ -135,7 +147,13 @@ class Agent(nn.Module):
             if self.task_grad == "none":
                 task_embedding = task_embedding.detach()
             features = torch.cat([features, task_embedding], dim=1)
-        value = self.critic(features).squeeze(-1)
+        if self.critic_obs_net is None:
+            value = self.critic(features).squeeze(-1)
+        else:
+            own = self.critic_obs_net(obs)
+            if self.task_dim:
+                own = torch.cat([own, task_embedding], dim=1)
+            value = self.critic(own).squeeze(-1)
         out = self.actor(features)
         if self.continuous:
             mean, std = torch.tanh(out).chunk(2, dim=-1)
