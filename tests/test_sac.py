@@ -402,6 +402,96 @@ def test_sac_learns_a_one_step_continuous_task():
     assert actions.shape == (11, 1) and np.all(np.abs(actions) <= 1)
 
 
+class PointMassChain:
+    """A batched deterministic 1-D point mass whose only reward is delayed: x ∈ [−1, 1], an
+    action a ∈ [−1, 1] moves it by 0.25 a (clipped at the walls) and costs 0.05 a²; reaching
+    x = 1 pays 1 and ends the episode (terminated); 12 steps are a timeout (truncated, which SAC
+    bootstraps through). Episodes start uniformly in [−1, 1], so the goal is found from nearby
+    starts and its value has to travel back along the chain.
+
+    From x ≤ 0 the goal is ≥ 4 steps away, and every action short of it only costs: a policy
+    that ignores the next state's value (the critics' target ``r`` alone) holds still there
+    (a = 0 is the best immediate reward) and earns ≤ 0, and any greedy return > 0 from such a
+    start needs the bootstrapped value of reaching the goal."""
+
+    step_size, cost, horizon = 0.25, 0.05, 12
+
+    def __init__(self, num_envs: int = 8) -> None:
+        self.num_envs = num_envs
+        self.single_observation_space = gym.spaces.Dict(
+            {"obs": gym.spaces.Box(-1, 1, (1,), np.float32), "task": gym.spaces.Discrete(2**30)})
+        self.single_action_space = gym.spaces.Box(-1, 1, (1,), np.float32)
+        self.formula = parse("F a")  # the observations name it by id: the env holds it
+
+    def move(self, x: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The next positions and the rewards of ``actions`` (n × 1) at positions ``x``."""
+        a = actions[:, 0].astype(np.float64)
+        x = np.clip(x + self.step_size * a, -1.0, 1.0)
+        return x, (x >= 1.0) - self.cost * a**2
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        return {"obs": self.x[:, None].astype(np.float32),
+                "task": np.full(self.num_envs, self.formula.id, dtype=np.int64)}
+
+    def reset(self, seed=None):
+        self.rng = np.random.default_rng(seed)
+        self.x = self.rng.uniform(-1, 1, self.num_envs)
+        self.t = np.zeros(self.num_envs, dtype=int)
+        self.ret = np.zeros(self.num_envs)
+        return self._obs(), {}
+
+    def step(self, actions):
+        self.x, reward = self.move(self.x, actions)
+        reward = reward.astype(np.float32)
+        self.t += 1
+        self.ret += reward
+        goal = self.x >= 1.0
+        truncated = (self.t >= self.horizon) & ~goal
+        done = goal | truncated
+        info = {"episode_return": self.ret.copy(), "episode_length": self.t.copy(),
+                "success": goal.copy(), "final_obs": self._obs()}
+        self.x[done] = self.rng.uniform(-1, 1, int(done.sum()))
+        self.t[done], self.ret[done] = 0, 0.0
+        return self._obs(), reward, goal, truncated, info
+
+    def greedy_returns(self, sac: SAC, starts: np.ndarray) -> np.ndarray:
+        """The undiscounted return of SAC's deterministic policy from each start, one episode."""
+        x, total = starts.astype(np.float64), np.zeros(len(starts))
+        alive = np.ones(len(starts), dtype=bool)
+        tasks = np.full(len(starts), self.formula.id, dtype=np.int64)
+        for _ in range(self.horizon):
+            actions = sac.act(x[:, None].astype(np.float32), tasks, deterministic=True)
+            moved, reward = self.move(x, actions)
+            total += np.where(alive, reward, 0.0)
+            x = np.where(alive, moved, x)
+            alive &= x < 1.0
+        return total
+
+
+def test_sac_learns_a_delayed_reward_that_only_bootstrapping_reaches():
+    """Not a bandit: the goal's reward has to be backed up through 4-6 steps of the chain.
+    Measured (seeds 0-7, 800 env steps): greedy returns 0.74-0.84 from every start with the
+    bootstrap, exactly 0 (the policy holds still) with the target's bootstrap term removed;
+    ~5 s of one core."""
+    env = PointMassChain()
+    # τ 0.05, not 0.005: the value has to travel six steps back through the target critics in
+    # a few hundred gradient steps; γ 0.9 keeps the goal worth ≥ 0.59 from six steps away.
+    cfg = SACConfig(gamma=0.9, tau=0.05, batch_size=64, learning_starts=256, buffer_size=10_000,
+                    utd_ratio=0.125, actor_lr=3e-3, critic_lr=3e-3, alpha_lr=3e-3, alpha=0.1,
+                    actor_hidden=(32,), critic_hidden=(32,))
+    sac = make_sac(env, encoders.make("none", Vocabulary(["a"])), "mlp", cfg, 0)
+    starts = np.array([-0.5, -0.25, 0.0])  # 6, 5 and 4 steps from the goal at full speed
+    before = env.greedy_returns(sac, starts)
+    episodes, stats = sac.collect_and_learn(800)  # 6,400 frames
+    after = env.greedy_returns(sac, starts)
+    assert stats["gradient_steps"] == 769  # one per env step (8 frames × 0.125) from step 32 on
+    assert np.all(before <= 0.0), before  # the initial policy never reaches the goal from here
+    # Each start reaches the goal (a return > 0 needs it); at full speed the best is 0.7-0.8.
+    assert np.all(after > 0.6), after
+    assert after.mean() > before.mean() + 0.6, (before, after)
+    assert np.mean([e.success for e in episodes[-50:]]) > 0.6
+
+
 def _zone_sac(seed: int, env=None) -> SAC:
     env = env or make_zone_task_vec(2, episode_length=40)  # Eventually_1_3_1_2 tasks
     encoder = encoders.make("rgcn", Vocabulary(PROPOSITIONS))
