@@ -96,6 +96,45 @@ def test_rotation_error_is_the_axis_angle_between_two_rotations() -> None:
     assert np.allclose(prim.rotation_error(home, home), 0.0)
 
 
+
+def _reference_rotation_error(goal: np.ndarray, current: np.ndarray) -> np.ndarray:
+    """rotation_error as first written, with np.clip and np.linalg.norm (the speed-up must give
+    the same bits, so that trajectories stay what they were)."""
+    delta = goal @ current.T
+    angle = np.arccos(np.clip((np.trace(delta) - 1.0) / 2.0, -1.0, 1.0))
+    if angle < 1e-6:
+        return np.zeros(3)
+    axis = np.array([delta[2, 1] - delta[1, 2], delta[0, 2] - delta[2, 0],
+                     delta[1, 0] - delta[0, 1]])
+    norm = np.linalg.norm(axis)
+    if norm < 1e-9:
+        return np.array([0.0, 0.0, angle])
+    return axis / norm * angle
+
+
+def test_the_fast_norm_clip_and_rotation_error_give_numpys_bits() -> None:
+    rng = np.random.default_rng(0)
+    home = np.diag([1.0, -1.0, -1.0])
+    # Random rotations (QR of Gaussians, det +1), near-identical pairs, a half turn, identity.
+    pairs = []
+    for _ in range(2000):
+        q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+        q = q * np.sign(np.diag(r))
+        q[:, 0] *= np.linalg.det(q)
+        pairs.append((q, home))
+        pairs.append((prim.yaw_rotation(rng.normal() * 1e-4) @ q, q))
+    pairs += [(prim.yaw_rotation(np.pi) @ home, home), (home, home)]
+    for goal, current in pairs:
+        assert np.array_equal(prim.rotation_error(goal, current),
+                              _reference_rotation_error(goal, current))
+    vectors = rng.normal(size=(2000, 3)) * rng.choice([1e-6, 1.0, 1e3], size=(2000, 1))
+    for v in vectors:
+        assert prim.norm(v) == np.linalg.norm(v)
+        assert prim.norm(v[:2]) == np.linalg.norm(v[:2])
+    values = np.concatenate([vectors.ravel(), [np.nan, -np.inf, np.inf, -0.0, 1.0, -1.0]])
+    np.testing.assert_array_equal(prim._clip(values, -1.0, 1.0), np.clip(values, -1.0, 1.0))
+
+
 # --------------------------------------------------------------------------- the env
 
 
@@ -495,3 +534,72 @@ def test_a_primitive_run_from_before_the_policy_head_key_loads_and_resumes_with_
     assert isinstance(agent.actor, Actor)
     resumed = train(config(None), resume=True)  # the default, auto
     assert resumed.frames == 8 and isinstance(resumed.agent.actor, Actor)
+
+
+@needs_robosuite
+def test_the_labels_contact_tests_by_geom_id_answer_as_robosuites_by_name() -> None:
+    """``labels._grasped`` / ``_touching`` (geom-id masks) against robosuite's own
+    ``_check_grasp`` / ``check_contact`` (names) at every control step of a grasp, a carry over
+    cube B and a release (grasped, lifted, touching B, released), and of a push into cube A."""
+    from lotus.envs.robosuite import labels as lab
+
+    env = make()
+    env.reset(seed=4)
+    world = env.unwrapped.world
+    suite = world.envs[0]
+    answers: set[tuple[bool, bool]] = set()
+
+    def compare(i: int, label: int) -> bool:
+        grasp = bool(suite._check_grasp(gripper=suite.robots[0].gripper,
+                                        object_geoms=suite.cubeA))
+        touch = bool(suite.check_contact(suite.cubeA, suite.cubeB))
+        assert lab._grasped(suite, suite.cubeA) == grasp
+        assert lab._touching(suite, suite.cubeA, suite.cubeB) == touch
+        assert lab._touching(suite, suite.cubeB, suite.cubeA) == touch
+        answers.add((grasp, touch))
+        return False  # never decides: every control step of each call runs
+
+    world.substep_hook = compare
+    env.step(prim.encode("atomic", [0, 0, 0, 0, 0, 0, -1]))
+    env.step(grasp_action(cube(world, 0, "A")))
+    env.step(reach_action(cube(world, 0, "B") + _up(0.045)))
+    env.step(prim.encode("open"))
+    start = cube(world, 0, "A") - np.array([0.06, 0.0, 0.0])
+    env.step(prim.encode("push", [*CONFIG.parameters(start), 0.0, 0.8, 0.0, 0.0]))
+    # Both answers of each test were met (the comparison is not vacuous).
+    assert {grasp for grasp, _ in answers} == {True, False}
+    assert {touch for _, touch in answers} == {True, False}
+
+
+
+@needs_robosuite
+def test_a_call_observed_once_at_its_end_equals_one_observed_at_every_control_step() -> None:
+    """A primitive call reads robosuite's observation once, after its last control step
+    (``step_env(observe=False)``, then ``refresh_observation``); a world made to observe every
+    control step, as before, gives the same observations, rewards, labels and states, bit for
+    bit, over random calls and an episode's end."""
+    from lotus.envs.robosuite.primitive_world import PrimitiveWorld
+
+    worlds = [PrimitiveWorld(1, manipulation="stack", primitive_episode_length=6)
+              for _ in range(2)]
+    every = worlds[1].inner
+    every.step_env = lambda i, action, observe=True: type(every).step_env(every, i, action, True)
+    for world in worlds:
+        world.reset_envs(np.array([0]), [5])
+    rng = np.random.default_rng(2)
+    control_steps = 0
+    for _ in range(8):
+        action = rng.uniform(-1, 1, (1, prim.action_size()))
+        out = [world.step_world(action) for world in worlds]
+        for a, b in zip(out[0], out[1], strict=True):
+            assert np.array_equal(a, b)
+        assert np.array_equal(worlds[0].observe(), worlds[1].observe())
+        assert np.array_equal(worlds[0].envs[0].sim.data.qpos, worlds[1].envs[0].sim.data.qpos)
+        assert worlds[0].last_substep_labels == worlds[1].last_substep_labels
+        control_steps += len(worlds[0].last_substep_labels[0])
+        if out[0][2][0]:  # the episode's end: both reset alike
+            for world in worlds:
+                world.reset_envs(np.array([0]))
+    assert control_steps > 8 * 5  # calls of many control steps were in the mix
+    for world in worlds:
+        world.close()

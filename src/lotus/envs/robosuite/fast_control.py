@@ -99,10 +99,21 @@ class FastControl:
         self._base_jacp = np.zeros((3, nv))
         self._base_jacr = np.zeros((3, nv))
         self._mass = np.zeros((nv, nv))
+        # Views of the two sites' poses in MuJoCo's arrays (they follow the simulation: the
+        # data is the one bound here), taken once instead of four indexings per physics step.
+        data = self._data
+        self._site_pos, self._site_mat = data.site_xpos[self._site], data.site_xmat[self._site]
+        self._base_pos = data.site_xpos[self._base_site]
+        self._base_mat = data.site_xmat[self._base_site]
         self._substeps = int(env.control_timestep / env.model_timestep)
 
-    def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float]:
-        """``env.step(action)``'s observation and reward (the episode is never done here)."""
+    def step(self, action: np.ndarray, observe: bool = True
+             ) -> tuple[dict[str, np.ndarray] | None, float]:
+        """``env.step(action)``'s observation and reward (the episode is never done here).
+        ``observe=False`` returns None for the observation: building robosuite's observation
+        dict costs ~20 µs and reads only the observables' values, which stay as they are until
+        the next step, so a caller that needs only the last of several steps' observations
+        (a primitive call) asks ``env._get_observations()`` once at the end."""
         env = self.env
         if env.sim is not self._sim or self._current_osc() is not self.osc:
             self._bind()
@@ -128,7 +139,7 @@ class FastControl:
         env.cur_time += env.control_timestep
         reward, _, _ = env._post_action(action)
         self.osc.new_update = True  # robosuite's controller recomputes its state at the next goal
-        return env._get_observations(), float(reward)
+        return (env._get_observations() if observe else None), float(reward)
 
     def _current_osc(self) -> Any:
         robot = self.env.robots[0]
@@ -142,12 +153,12 @@ class FastControl:
         mujoco.mj_fullM(model, self._mass, data.qM)
         torques = self._kernel(
             self._jacp, self._jacr, self._base_jacp, self._base_jacr, self._mass, data.qvel,
-            data.qpos, data.qfrc_bias, self._qpos, self._qvel, data.site_xpos[self._site],
-            data.site_xmat[self._site], data.site_xpos[self._base_site],
-            data.site_xmat[self._base_site], osc.goal_pos, osc.goal_ori, osc.kp, osc.kd,
+            data.qpos, data.qfrc_bias, self._qpos, self._qvel, self._site_pos, self._site_mat,
+            self._base_pos, self._base_mat, osc.goal_pos, osc.goal_ori, osc.kp, osc.kd,
             osc.initial_joint)
         osc.torques = torques
-        return np.clip(torques, self._ctrl_low, self._ctrl_high)
+        # np.clip's values (min of max, NaN passing through) without its Python dispatch.
+        return np.minimum(np.maximum(torques, self._ctrl_low), self._ctrl_high)
 
 
 NULLSPACE_KP = 10.0  # robosuite's null-space joint gain (its ``nullspace_torques`` default)

@@ -3,7 +3,8 @@
 Every proposition is computed from the simulator's object state after each step (body positions
 in the world frame, in metres; the table top is at ``z = 0.8``) and from robosuite's contact
 tests: ``grasped`` is robosuite's ``_check_grasp`` (both finger pads of the Panda gripper touch
-the object), ``touching`` its ``check_contact``.
+the object), ``touching`` its ``check_contact``, both computed on geom ids (the same answers at
+a tenth of the cost, ``tests/test_robosuite_envs.py``).
 
 **Stack** (robosuite's ``Stack``: a red 4 cm cube A, a green 5 cm cube B):
 
@@ -100,8 +101,59 @@ PEG_ALIGN_DISTANCE = 0.01  # m in the plane
 INSERT_DEPTH = 0.02  # m below the hole's rim
 
 
+# Contact tests by geom id. robosuite's ``check_contact`` / ``_check_grasp`` look every contact's
+# two geoms up by name and rebuild the objects' prefixed name lists on each call: ~50 µs a grasp
+# test on Stack, the largest cost of a label, which the primitives compute at every control step.
+# The same tests on boolean masks over the model's geoms give the same answers (names are unique
+# in a MuJoCo model; an unnamed geom is in no name list, and in no mask), in a few µs.
+
+def _geom_mask(env: Any, key: str, names: Any) -> np.ndarray:
+    """A boolean mask over ``env``'s geoms, true for the geoms called ``names``; cached on the
+    env per MuJoCo model (a hard reset builds a new one), ``key`` naming the name list."""
+    model = env.sim.model._model
+    cache = env.__dict__.get("_lotus_geom_masks")
+    if cache is None or cache[0] is not model:
+        cache = env.__dict__["_lotus_geom_masks"] = (model, {})
+    masks = cache[1]
+    if key not in masks:
+        import mujoco
+
+        mask = np.zeros(model.ngeom, dtype=bool)
+        for name in [names] if isinstance(names, str) else names:
+            geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+            if geom >= 0:  # a name the model lacks touches nothing, as in robosuite's test
+                mask[geom] = True
+        masks[key] = mask
+    return masks[key]
+
+
+def _in_contact(env: Any, first: np.ndarray, second: np.ndarray) -> bool:
+    """robosuite's ``check_contact(first, second)`` on geom masks: any active contact between a
+    geom of one and a geom of the other, in either order."""
+    contact = env.sim.data._data.contact
+    g1, g2 = contact.geom1, contact.geom2  # the ``ncon`` active contacts
+    return bool(np.any((first[g1] & second[g2]) | (second[g1] & first[g2])))
+
+
+def _object_mask(env: Any, obj: Any) -> np.ndarray:
+    return _geom_mask(env, f"object:{obj.name}", obj.contact_geoms)
+
+
 def _grasped(env: Any, obj: Any) -> bool:
-    return bool(env._check_grasp(gripper=env.robots[0].gripper, object_geoms=obj))
+    """robosuite's ``_check_grasp(gripper=robot 0's grippers, object_geoms=obj)``: for some arm,
+    each finger pad's geom group touches the object."""
+    target = _object_mask(env, obj)
+    for arm, gripper in env.robots[0].gripper.items():
+        pads = gripper.important_geoms
+        if all(_in_contact(env, _geom_mask(env, f"{arm}:{pad}", pads[pad]), target)
+               for pad in ("left_fingerpad", "right_fingerpad")):
+            return True
+    return False
+
+
+def _touching(env: Any, a: Any, b: Any) -> bool:
+    """robosuite's ``check_contact(a, b)`` of two objects."""
+    return _in_contact(env, _object_mask(env, a), _object_mask(env, b))
 
 
 def stack_labels(env: Any) -> tuple[bool, ...]:
@@ -111,7 +163,7 @@ def stack_labels(env: Any) -> tuple[bool, ...]:
     grasped = _grasped(env, env.cubeA)
     lifted = bool(a[2] > env.table_offset[2] + LIFT_HEIGHT)
     aligned = lifted and bool(np.linalg.norm(a[:2] - b[:2]) < ALIGN_DISTANCE)
-    stacked = lifted and not grasped and bool(env.check_contact(env.cubeA, env.cubeB))
+    stacked = lifted and not grasped and _touching(env, env.cubeA, env.cubeB)
     return grasped, lifted, aligned, stacked
 
 

@@ -196,28 +196,36 @@ class RobosuiteVec:
             reward = (reward * self.dense_weight).astype(np.float32)
         return reward, self._never, self.steps >= self.episode_length, labels
 
-    def step_env(self, i: int, action: np.ndarray) -> tuple[float, int]:
+    def step_env(self, i: int, action: np.ndarray, observe: bool = True) -> tuple[float, int]:
         """Advance env ``i`` alone one control step (the primitives' sub-steps); its raw R̃ and
-        label id. Counts no episode step; ``labels`` is a new array afterwards."""
+        label id. Counts no episode step; ``labels`` is a new array afterwards.
+        ``observe=False`` leaves ``obs[i]`` as it was: call :meth:`refresh_observation` after
+        the last of several such steps (the observation is the same as observing each)."""
         action = np.clip(np.asarray(action, dtype=np.float64), self._action_low,
                          self._action_high)
-        reward, label = self._advance(i, action)
+        reward, label = self._advance(i, action, observe)
         labels = self.labels.copy()  # the task env may still hold the old array
         labels[i] = label
         self.labels = labels
         return reward, label
 
-    def _advance(self, i: int, action: np.ndarray) -> tuple[float, int]:
+    def _advance(self, i: int, action: np.ndarray, observe: bool = True) -> tuple[float, int]:
         env = self.envs[i]
         if self.fast_control:
             stepper = self._steppers[i]
             if stepper is None:
                 stepper = self._steppers[i] = FastControl(env)
-            obs, reward = stepper.step(action)
+            obs, reward = stepper.step(action, observe)
         else:
             obs, reward, _, _ = env.step(action)
-        self._store(i, obs)
+        if observe:
+            self._store(i, obs)
         return float(reward), lab.label_id(self._labelling(env))
+
+    def refresh_observation(self, i: int) -> None:
+        """Store env ``i``'s current observation (after steps taken with ``observe=False``):
+        robosuite's observables as the last step left them, without updating them."""
+        self._store(i, self.envs[i]._get_observations())
 
     def eef_pose(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """Env ``i``'s end-effector (grip site) position and rotation matrix, world frame."""

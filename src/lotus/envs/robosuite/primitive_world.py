@@ -220,7 +220,9 @@ class PrimitiveWorld:
         total = 0.0
         seen: list[int] = []
         while True:
-            r, label = self.inner.step_env(i, primitive.action(pos, rot))
+            # The observation of the call's last control step is all the world keeps: it is
+            # read once, below, instead of at every control step (~5% of a control step).
+            r, label = self.inner.step_env(i, primitive.action(pos, rot), observe=False)
             total += r
             seen.append(label)
             pos, rot = self.inner.eef_pose(i)
@@ -228,6 +230,7 @@ class PrimitiveWorld:
                 break
             if self.substep_hook is not None and self.substep_hook(i, label):
                 break  # this label decides the task: the task env progresses it as the step's
+        self.inner.refresh_observation(i)
         self._gripper[i] = primitive.gripper
         self.substeps[i] += len(seen)
         self.last_primitive[i] = name

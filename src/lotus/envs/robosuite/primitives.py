@@ -29,6 +29,7 @@ over 150 calls; and the control-step limits are measured for robosuite 1.5's def
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -119,18 +120,32 @@ def yaw_rotation(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def norm(v: np.ndarray) -> float:
+    """``np.linalg.norm(v)`` of a 1-d float vector, computed as numpy computes it
+    (``sqrt(v · v)``) without its argument handling, ~2 µs a call: the primitives take several
+    norms at every control step."""
+    return math.sqrt(v.dot(v))
+
+
+def _clip(x: np.ndarray, low: float, high: float) -> np.ndarray:
+    """``np.clip`` of a float array by scalars (the same values, NaN included) without
+    ``np.clip``'s Python dispatch."""
+    return np.minimum(np.maximum(x, low), high)
+
+
 def rotation_error(goal: np.ndarray, current: np.ndarray) -> np.ndarray:
     """The axis-angle vector (world frame) that turns ``current`` into ``goal``."""
     delta = goal @ current.T
-    angle = np.arccos(np.clip((np.trace(delta) - 1.0) / 2.0, -1.0, 1.0))
+    # min / max: np.clip's values on a scalar (NaN passes through both), at a tenth of its cost.
+    angle = np.arccos(min(max((np.trace(delta) - 1.0) / 2.0, -1.0), 1.0))
     if angle < 1e-6:
         return np.zeros(3)
     axis = np.array([delta[2, 1] - delta[1, 2], delta[0, 2] - delta[2, 0],
                      delta[1, 0] - delta[0, 1]])
-    norm = np.linalg.norm(axis)
-    if norm < 1e-9:  # a half turn: any axis orthogonal to the rotation's fixed one
+    length = math.sqrt(axis.dot(axis))  # np.linalg.norm's own formula
+    if length < 1e-9:  # a half turn: any axis orthogonal to the rotation's fixed one
         return np.array([0.0, 0.0, angle])
-    return axis / norm * angle
+    return axis / length * angle
 
 
 class Primitive:
@@ -181,8 +196,8 @@ class Primitive:
             goal = self.push_end
         if self.name == "grasp" and self._latched:
             self.gripper = 1.0  # close, holding the position
-        out[:3] = np.clip(POSITION_GAIN * (goal - pos), -1.0, 1.0)
-        out[3:6] = np.clip(ROTATION_GAIN * rotation_error(self._rotation, rot), -1.0, 1.0)
+        out[:3] = _clip(POSITION_GAIN * (goal - pos), -1.0, 1.0)
+        out[3:6] = _clip(ROTATION_GAIN * rotation_error(self._rotation, rot), -1.0, 1.0)
         out[6] = self.gripper
         return out
 
@@ -203,7 +218,7 @@ class Primitive:
         if not self._latched:
             self._latched = int(self._reached(pos, rot, self.target))
             return False
-        return bool(np.linalg.norm(pos - self.push_end) < self.config.reach_threshold)
+        return bool(norm(pos - self.push_end) < self.config.reach_threshold)
 
     # ------------------------------------------------------------------ helpers
 
@@ -212,15 +227,15 @@ class Primitive:
         it and turned as asked (fingers turning on the way down would hit the object), go
         down."""
         th, lift = self.config.reach_threshold, self.config.lift_height
-        if np.linalg.norm(pos[:2] - target[:2]) < th and self._turned(rot):
+        if norm(pos[:2] - target[:2]) < th and self._turned(rot):
             return target
         if pos[2] >= lift - th:
             return np.array([target[0], target[1], lift])
         return np.array([pos[0], pos[1], lift])
 
     def _turned(self, rot: np.ndarray) -> bool:
-        return bool(np.linalg.norm(rotation_error(self._rotation, rot)) < self.config.yaw_threshold)
+        return bool(norm(rotation_error(self._rotation, rot)) < self.config.yaw_threshold)
 
     def _reached(self, pos: np.ndarray, rot: np.ndarray, target: np.ndarray) -> bool:
-        close = np.linalg.norm(pos - target) < self.config.reach_threshold
+        close = norm(pos - target) < self.config.reach_threshold
         return bool(close and self._turned(rot))
