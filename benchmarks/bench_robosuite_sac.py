@@ -20,8 +20,9 @@ Per row: calls per wall and per CPU second (the process's own CPU time, which do
 waiting for a core, so it stays comparable on a loaded machine; the load average is printed),
 control steps per call, and for `sac` the CPU milliseconds of a gradient step, timed alone on
 the same buffer after the rounds, and a digest of the replay buffer (the same on two builds
-that step and learn the same trajectories). `--profile PATH` runs one round of each under cProfile with a
-CPU-time clock, writes the stats to PATH and prints the top entries by own time.
+that step and learn the same trajectories). `--profile PATH` runs one round of each under
+cProfile with a CPU-time clock, writes the stats to PATH and prints the top entries by own
+time.
 """
 
 from __future__ import annotations

@@ -82,3 +82,34 @@ def test_fast_control_refuses_a_controller_it_does_not_reproduce() -> None:
     env.reset()
     with pytest.raises(UnsupportedController, match=r"JointPositionController.*fast_control=False"):
         FastControl(env)
+
+
+def test_the_shared_observable_clock_leaves_every_observable_as_robosuites_updates_do() -> None:
+    """FastControl advances the observables' clocks itself on the physics steps where robosuite's
+    update would do nothing else (23 of 25 here); every observable's clock, sampled flag and
+    delay then equal, bit for bit, those robosuite's own ``env.step`` leaves, control step after
+    control step and across a reset."""
+    from lotus.envs.robosuite.fast_control import ObservableClock
+    from lotus.envs.robosuite.manipulation_vec import RobosuiteVec
+
+    fast = RobosuiteVec(1, manipulation="stack", fast_control=True)
+    slow = RobosuiteVec(1, manipulation="stack", fast_control=False)
+    rng = np.random.default_rng(1)
+    for seed in (1, 2):
+        fast.reset_envs([0], [seed])
+        slow.reset_envs([0], [seed])
+        assert ObservableClock.of(fast.envs[0]) is not None  # the shared clock is in use
+        for _ in range(6):
+            action = rng.uniform(-1, 1, (1, 7))
+            fast.step_world(action)
+            slow.step_world(action)
+            for name, o in slow.envs[0]._observables.items():
+                f = fast.envs[0]._observables[name]
+                assert (f._time_since_last_sample, f._sampled, f._current_delay) == (
+                    o._time_since_last_sample, o._sampled, o._current_delay), name
+    # Observables that do not share one state get robosuite's own per-step updates.
+    env = fast.envs[0]
+    first = next(iter(env._observables.values()))
+    first._time_since_last_sample += 1e-4
+    assert ObservableClock.of(env) is None
+    fast.step_world(rng.uniform(-1, 1, (1, 7)))

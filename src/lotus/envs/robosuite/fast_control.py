@@ -16,7 +16,9 @@ towards the reset-time joints, gravity compensation from ``qfrc_bias``, the resu
 actuators' control range. The gripper
 command does not change within a control step (robosuite's gripper controller has no
 interpolator here), so the first step's stays in ``ctrl``. Observables are updated at every
-physics step and the reward and observation computed at the end, as in ``env.step``.
+physics step and the reward and observation computed at the end, as in ``env.step``;
+:class:`ObservableClock` skips robosuite's per-observable Python on the physics steps where an
+update would only advance the observables' clocks.
 
 Scope: the setting these worlds use and check at construction (one fixed-base arm, robosuite's
 default ``OSC_POSE`` with ``input_type="delta"``, ``input_ref_frame="base"``, fixed impedance,
@@ -122,6 +124,7 @@ class FastControl:
         env.timestep += 1
         model, data = self._model, self._data
         lite = env.lite_physics
+        clock = ObservableClock.of(env)
         for k in range(self._substeps):
             if lite:
                 mujoco.mj_step1(model, data)
@@ -135,7 +138,12 @@ class FastControl:
                 mujoco.mj_step2(model, data)
             else:
                 mujoco.mj_step(model, data)
-            env._update_observables()
+            if clock is None or not clock.tick():
+                env._update_observables()
+                if clock is not None:
+                    clock.resync()
+        if clock is not None:
+            clock.write_back()
         env.cur_time += env.control_timestep
         reward, _, _ = env._post_action(action)
         self.osc.new_update = True  # robosuite's controller recomputes its state at the next goal
@@ -159,6 +167,79 @@ class FastControl:
         osc.torques = torques
         # np.clip's values (min of max, NaN passing through) without its Python dispatch.
         return np.minimum(np.maximum(torques, self._ctrl_low), self._ctrl_high)
+
+
+class ObservableClock:
+    """robosuite's observables' sampling clocks over a control step's physics steps, without
+    calling every observable's ``update`` at every one of them.
+
+    At each physics step robosuite's ``env._update_observables()`` calls ``update`` on every
+    observable (17 on Stack, ~4 µs of Python a physics step), and an update that neither samples
+    nor ends a sampling period only adds the model timestep to the observable's clock: with the
+    default sampling rate (the control rate) that is 23 of the 25 physics steps. When every
+    enabled observable is a plain robosuite ``Observable`` in the same state (clock, sampled
+    flag, delay, period), they all take the same branches, so one clock stands for all:
+    :meth:`tick` adds the timestep to it (the same float additions, in the same order) and says
+    whether this step is such a quiet one; on any other step the caller runs robosuite's own
+    ``_update_observables()`` (after :meth:`tick` has written the clock back) and
+    :meth:`resync` reads the clock again. :meth:`write_back` stores the clock in every
+    observable at the end of the control step, so robosuite, a snapshot or the next step sees
+    exactly what per-step updates leave.
+    Observables in different states, with a delay, or of another class, get robosuite's per-step
+    updates (:meth:`of` returns None).
+    """
+
+    __slots__ = ("delay", "dt", "observables", "period", "sampled", "time")
+
+    def __init__(self, observables: list[Any], dt: float) -> None:
+        self.observables = observables
+        self.period = observables[0]._sampling_timestep
+        self.dt = dt
+        self.resync()
+
+    def resync(self) -> None:
+        """Take the clock from the observables again (after robosuite's own update: from one
+        shared state, with no delay drawn, every observable took the same branches, so they
+        still share one)."""
+        first = self.observables[0]
+        self.time = first._time_since_last_sample
+        self.sampled = first._sampled
+        self.delay = first._current_delay
+
+    @classmethod
+    def of(cls, env: Any) -> ObservableClock | None:
+        """The shared clock of ``env``'s enabled observables, or None where they do not share
+        one (or there are none)."""
+        from robosuite.utils.observables import NO_DELAY, Observable
+
+        enabled = [o for o in env._observables.values() if o._enabled]
+        if not enabled:
+            return None
+        first = enabled[0]
+        state = (first._time_since_last_sample, first._sampled, first._current_delay,
+                 first._sampling_timestep)
+        for o in enabled:
+            # A delay drawn at random would make the clocks part at the next sample.
+            if (type(o) is not Observable or o._delayer is not NO_DELAY
+                    or (o._time_since_last_sample, o._sampled, o._current_delay,
+                        o._sampling_timestep) != state):
+                return None
+        return cls(enabled, env.model_timestep)
+
+    def tick(self) -> bool:
+        """One physics step: True where robosuite's update would only advance the clocks (done
+        here); False where it samples or ends a period (the clocks are written back first)."""
+        time = self.time + self.dt  # Observable.update's ``+= timestep``
+        samples = not self.sampled and self.period - self.delay >= time
+        if samples or time >= self.period:
+            self.write_back()
+            return False
+        self.time = time
+        return True
+
+    def write_back(self) -> None:
+        for o in self.observables:
+            o._time_since_last_sample = self.time
 
 
 NULLSPACE_KP = 10.0  # robosuite's null-space joint gain (its ``nullspace_torques`` default)
