@@ -107,9 +107,11 @@ INSERT_DEPTH = 0.02  # m below the hole's rim
 # The same tests on boolean masks over the model's geoms give the same answers (names are unique
 # in a MuJoCo model; an unnamed geom is in no name list, and in no mask), in a few µs.
 
-def _geom_mask(env: Any, key: str, names: Any) -> np.ndarray:
-    """A boolean mask over ``env``'s geoms, true for the geoms called ``names``; cached on the
-    env per MuJoCo model (a hard reset builds a new one), ``key`` naming the name list."""
+def _geom_mask(env: Any, key: str, names: Callable[[], Any]) -> np.ndarray:
+    """A boolean mask over ``env``'s geoms, true for the geoms called ``names()``; cached on the
+    env per MuJoCo model (a hard reset builds a new one), ``key`` naming the name list.
+    ``names`` is called only to build a mask: robosuite's name lists are properties that
+    rebuild their prefixed names at every read."""
     model = env.sim.model._model
     cache = env.__dict__.get("_lotus_geom_masks")
     if cache is None or cache[0] is not model:
@@ -119,7 +121,8 @@ def _geom_mask(env: Any, key: str, names: Any) -> np.ndarray:
         import mujoco
 
         mask = np.zeros(model.ngeom, dtype=bool)
-        for name in [names] if isinstance(names, str) else names:
+        listed = names()
+        for name in [listed] if isinstance(listed, str) else listed:
             geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
             if geom >= 0:  # a name the model lacks touches nothing, as in robosuite's test
                 mask[geom] = True
@@ -136,7 +139,7 @@ def _in_contact(env: Any, first: np.ndarray, second: np.ndarray) -> bool:
 
 
 def _object_mask(env: Any, obj: Any) -> np.ndarray:
-    return _geom_mask(env, f"object:{obj.name}", obj.contact_geoms)
+    return _geom_mask(env, f"object:{obj.name}", lambda: obj.contact_geoms)
 
 
 def _grasped(env: Any, obj: Any) -> bool:
@@ -144,9 +147,11 @@ def _grasped(env: Any, obj: Any) -> bool:
     each finger pad's geom group touches the object."""
     target = _object_mask(env, obj)
     for arm, gripper in env.robots[0].gripper.items():
-        pads = gripper.important_geoms
-        if all(_in_contact(env, _geom_mask(env, f"{arm}:{pad}", pads[pad]), target)
-               for pad in ("left_fingerpad", "right_fingerpad")):
+        left = _geom_mask(env, f"{arm}:left_fingerpad",
+                          lambda g=gripper: g.important_geoms["left_fingerpad"])
+        right = _geom_mask(env, f"{arm}:right_fingerpad",
+                           lambda g=gripper: g.important_geoms["right_fingerpad"])
+        if _in_contact(env, left, target) and _in_contact(env, right, target):
             return True
     return False
 
