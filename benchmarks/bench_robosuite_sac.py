@@ -23,6 +23,12 @@ the same buffer after the rounds, and a digest of the replay buffer (the same on
 that step and learn the same trajectories). `--profile PATH` runs one round of each under
 cProfile with a CPU-time clock, writes the stats to PATH and prints the top entries by own
 time.
+
+`--plan N` measures the env alone instead (no SAC, no torch): the build and reset, the first
+primitive call, then N calls of a fixed-seed random plan on the primitive task env, as CPU ms
+per control step. Two builds whose trajectories are bit-identical run the same control steps
+on it, so their CPU times compare directly; with `NUMBA_CACHE_DIR` pointing at an empty folder
+the first call includes numba's compile of the OSC kernel.
 """
 
 from __future__ import annotations
@@ -109,6 +115,34 @@ def digest(sac: Any) -> str:
     return h.hexdigest()[:16]
 
 
+def plan(calls: int) -> None:
+    """The env-only measurement of ``--plan`` (see the module doc)."""
+    cpu, wall = time.process_time(), time.perf_counter()
+    import numpy as np
+
+    from lotus.envs.robosuite.registration import make_robosuite_task_vec
+
+    envs = make_robosuite_task_vec("stack", num_envs=1, action_space="primitives",
+                                   primitive_episode_length=15)
+    envs.reset(seed=0)
+    build = time.process_time() - cpu
+    actions = np.random.default_rng(0).uniform(-1, 1, (calls + 1, 1, 12)).astype(np.float32)
+    first = time.process_time()
+    envs.step(actions[0])
+    first = time.process_time() - first
+    steps, start = 0, time.process_time()
+    for action in actions[1:]:
+        envs.step(action)
+        steps += len(envs.world.last_substep_labels[0])
+    rest = time.process_time() - start
+    total_cpu, total_wall = time.process_time() - cpu, time.perf_counter() - wall
+    print(f"load average {os.getloadavg()[0]:.1f}; import + build + reset {build:.1f} s CPU, "
+          f"first call {first:.2f} s CPU; {calls} calls, {steps} control steps: "
+          f"{rest / steps * 1e3:.3f} ms CPU a control step, {calls / rest:.2f} calls/s CPU; "
+          f"all {calls + 1} calls with the build: {(calls + 1) / total_cpu:.2f} calls/s CPU, "
+          f"{(calls + 1) / total_wall:.2f} wall")
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--calls", type=int, default=60, help="primitive calls per timed row")
@@ -116,8 +150,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--warmup", type=int, default=60, help="random calls first, untimed")
     p.add_argument("--profile", default=None, help="write cProfile stats here (one round)")
     p.add_argument("--top", type=int, default=30, help="profile entries printed")
+    p.add_argument("--plan", type=int, default=0,
+                   help="time N calls of a fixed plan on the env alone (no SAC)")
     p.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides")
     args = p.parse_args(argv)
+    if args.plan:
+        plan(args.plan)
+        return 0
 
     start = time.process_time()
     cfg, sac, counter = build(args.overrides)
