@@ -485,5 +485,5 @@ def test_a_separate_critic_obs_net_keeps_the_value_loss_off_the_policys_features
         grads = [p.grad for p in agent.obs_net.parameters()]
         assert any(g is not None and g.abs().sum() > 0 for g in grads) == reaches_actor_features
     assert all(p.grad is not None for p in separate.critic_obs_net.parameters())
-    with pytest.raises(ValueError, match="agent.critic_obs_net"):
+    with pytest.raises(ValueError, match=r"agent\.critic_obs_net"):
         Agent((5,), space, encoders.make("none", Vocabulary(["a"])), critic_obs_net="own")
