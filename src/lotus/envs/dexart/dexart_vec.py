@@ -30,7 +30,13 @@ from gymnasium import spaces
 
 from lotus.envs.caption import captioned
 from lotus.envs.dexart import labels as lab
-from lotus.envs.dexart.objects import CATEGORIES, PART_NAME, ObjectInstance, instances
+from lotus.envs.dexart.objects import (
+    CATEGORIES,
+    DISPENSER_VERSION,
+    PART_NAME,
+    ObjectInstance,
+    instances,
+)
 from lotus.envs.dexart.scene import CAMERA, HAND_PARTS, SceneIndex, scene_model
 from lotus.envs.offscreen import make_renderer
 from lotus.envs.serial import SerialWorld, integration_state, restore_integration_state
@@ -76,6 +82,10 @@ class DexArtVec(SerialWorld):
         success_bonus: on an early success, pay R̃'s best step (1.2 × the weight) for every step
             left (DexArt's early-success bonus; :meth:`early_end_bonus`). False: r_φ alone, and
             lingering in the last stage is worth more than finishing.
+        dispenser_version: the dispenser's design (:data:`~lotus.envs.dexart.objects.
+            DISPENSER_VERSIONS`): ``"v1"`` the guarded pump (default), ``"v0"`` the first,
+            unguarded one, for reproducing results made with it. Only the dispenser has
+            versions; another category refuses anything but the default.
     """
 
     metadata = METADATA
@@ -84,12 +94,18 @@ class DexArtVec(SerialWorld):
     def __init__(self, num_envs: int, render_mode: str | None = None, *,
                  category: str = "toilet", objects: str = "seen", instance: int | None = None,
                  episode_length: int = EPISODE_LENGTH, dense_reward: float = 1.0,
-                 success_bonus: bool = True) -> None:
+                 success_bonus: bool = True,
+                 dispenser_version: str = DISPENSER_VERSION) -> None:
         super().__init__(num_envs, render_mode, episode_length=episode_length,
                          dense_reward=dense_reward, success_bonus=success_bonus)
         if category not in CATEGORIES:
             raise ValueError(f"unknown category {category!r}; known: {', '.join(CATEGORIES)}")
-        self.instances: tuple[ObjectInstance, ...] = instances(category, objects)
+        if category != "dispenser" and dispenser_version != DISPENSER_VERSION:
+            # Silently ignoring it would let a config believe it changed something.
+            raise ValueError(f"dispenser_version applies to the dispenser only, not {category!r}")
+        self.instances: tuple[ObjectInstance, ...] = instances(category, objects,
+                                                               dispenser_version)
+        self.dispenser_version = dispenser_version
         if instance is not None and not 0 <= instance < len(self.instances):
             raise ValueError(f"instance must be in [0, {len(self.instances)}), got {instance}")
         self.category = category

@@ -11,8 +11,21 @@ category      movable part                          joint                       
 toilet        seat lid with a tab at its front       hinge at the back edge       lid angle
 trashcan      lid with a raised handle on top        hinge at the back edge       lid angle
 faucet        lever on a hub on top of the column    revolute about vertical      ``|angle|``
-dispenser     pump head on a spring (preloaded)      prismatic, downwards         press depth
+dispenser     pump head on a spring (preloaded),     prismatic, downwards         press depth
+              recessed in a guard collar (v1)
 ============  ====================================  ===========================  ================
+
+**Dispenser versions** (``DISPENSER_VERSIONS``; the ``dispenser_version`` option of the envs,
+default ``"v1"``). ``"v0"`` is the first pump, kept bit for bit so that results made with it
+stay reproducible: a bare head on a soft spring (20-60 N/m, 3-8 mm preload, so 0.1-0.5 N at
+rest) that any hand part landing on it pressed, the arm's servos pushing it past its stroke,
+and a random-action policy pressed 29% of the seen instances in 250 steps. ``"v1"`` (issue 32)
+sits the head in a fixed **guard collar** whose rim is level with the head's top at rest, and
+on a **stiff preloaded spring** (150-300 N/m, 10-20 mm preload: 1.5-6 N before the head moves):
+a palm, the flat of a finger or a hand brushing over the pump stops on the rim, and only a
+fingertip (or thumb tip) pushed down into the opening, onto the head near its centre, presses
+it; the spout is fixed to the collar, so it is no lever around the guard. The other categories
+do not have versions; their instances are the same whatever ``dispenser_version`` is.
 
 The seen / unseen split (DexArt's generalisation split) is disjoint by construction. The
 ``unseen`` instances differ from every seen one on four axes:
@@ -82,6 +95,9 @@ OPEN_WORD = {"toilet": "opened", "trashcan": "opened", "faucet": "turned", "disp
 OPEN_ANGLE = {"toilet": 1.2, "trashcan": 1.0, "faucet": 1.2}
 PRESS_FRACTION = 0.7
 
+DISPENSER_VERSIONS = ("v0", "v1")
+DISPENSER_VERSION = "v1"  # the default; "v0" is the unguarded pump of the first results
+
 # Parameter ranges, lengths in metres before scaling. Names ending in "_y" are placements on the
 # table (not scaled, so that every instance stays inside the hand's reach).
 _RANGES: dict[str, dict[str, tuple[float, float]]] = {
@@ -110,6 +126,15 @@ _RANGES: dict[str, dict[str, tuple[float, float]]] = {
         "damping": (0.5, 2.0), "nozzle_len": (0.02, 0.035), "centre_y": (0.10, 0.16),
     },
 }
+# The guarded pump (dispenser v1): v0's ranges but a spring 5-7x stiffer and preloaded 2-3x
+# more (a brushing touch does not move it: 1.5-6 N before it gives) ...
+_DISPENSER_V1_RANGES: dict[str, tuple[float, float]] = {
+    **_RANGES["dispenser"], "stiffness": (150.0, 300.0), "preload": (0.010, 0.020),
+}
+# ... and the collar, drawn after everything else so that a v1 instance has its v0 instance's
+# geometry and placement: the gap between the head's outline and the collar's inner wall (a
+# fingertip is 14 mm across; a palm 64 mm wide and 22 mm thick).
+_DISPENSER_V1_EXTRA: dict[str, tuple[float, float]] = {"collar_gap": (0.004, 0.008)}
 # Not lengths: these are drawn but never multiplied by the scale.
 _UNSCALED = {"range_hi", "damping", "friction", "stiffness", "handle_pos"}
 
@@ -124,6 +149,7 @@ class ObjectInstance:
     scale: float
     shape: str
     params: tuple[tuple[str, float], ...]  # sorted (name, value), lengths already scaled
+    version: str = ""  # the dispenser's design ("v0", "v1"); "" for the other categories
 
     def __getitem__(self, name: str) -> float:
         return dict(self.params)[name]
@@ -142,7 +168,8 @@ class ObjectInstance:
 
     def mjcf(self) -> str:
         """The instance as an MJCF document holding ``<body name="object">``."""
-        body = _BUILDERS[self.category](self)
+        build = _dispenser_v1 if self.version == "v1" else _BUILDERS[self.category]
+        body = build(self)
         # Radians: the MJCF default is degrees, and attaching keeps the child's own compiler.
         return (f'<mujoco model="{self.name}">\n  <compiler angle="radian"/>\n'
                 '  <default>\n    <geom contype="0" '
@@ -150,8 +177,8 @@ class ObjectInstance:
                 f"{body}\n  </worldbody>\n</mujoco>\n")
 
 
-def _draw_instance(category: str, split: str, index: int,
-                   rng: np.random.Generator) -> ObjectInstance:
+def _draw_instance(category: str, split: str, index: int, rng: np.random.Generator,
+                   version: str = "") -> ObjectInstance:
     if split == "seen":  # the two unseen splits share their scale and shape draws
         low, high = SEEN_SCALE
         shape = str(rng.choice(SEEN_SHAPES[category]))
@@ -161,7 +188,8 @@ def _draw_instance(category: str, split: str, index: int,
         shape = UNSEEN_ONLY_SHAPE[category] if index % 2 == 0 else pick
     scale = float(rng.uniform(low, high))
     params = {}
-    for key, (a, b) in sorted(_RANGES[category].items()):
+    ranges = _DISPENSER_V1_RANGES if version == "v1" else _RANGES[category]
+    for key, (a, b) in sorted(ranges.items()):
         value = float(rng.uniform(a, b))
         if key not in _UNSCALED and not key.endswith("_y"):
             value *= scale
@@ -174,20 +202,33 @@ def _draw_instance(category: str, split: str, index: int,
         for key in _RESISTANCE_KEYS:
             if key in params:
                 params[key] *= resistance
+    if version == "v1":
+        for key, (a, b) in sorted(_DISPENSER_V1_EXTRA.items()):
+            params[key] = float(rng.uniform(a, b)) * scale
     return ObjectInstance(category=category, split=split, index=index, scale=scale, shape=shape,
-                          params=tuple(sorted(params.items())))
+                          params=tuple(sorted(params.items())), version=version)
 
 
 @cache
-def instances(category: str, split: str) -> tuple[ObjectInstance, ...]:
-    """The fixed instances of ``category`` in ``split`` (``"seen"`` or ``"unseen"``)."""
+def instances(category: str, split: str,
+              dispenser_version: str = DISPENSER_VERSION) -> tuple[ObjectInstance, ...]:
+    """The fixed instances of ``category`` in ``split`` (``"seen"``, ``"unseen"`` or
+    ``"unseen_scale"``); ``dispenser_version`` picks the dispenser's design and is ignored by
+    the other categories (whose instances have no version)."""
     if category not in CATEGORIES:
         raise ValueError(f"unknown category {category!r}; known: {', '.join(CATEGORIES)}")
     if split not in SPLITS:
         raise ValueError(f"objects must be one of {', '.join(SPLITS)}, got {split!r}")
+    if dispenser_version not in DISPENSER_VERSIONS:
+        raise ValueError(f"dispenser_version must be one of {', '.join(DISPENSER_VERSIONS)}, "
+                         f"got {dispenser_version!r}")
+    version = dispenser_version if category == "dispenser" else ""
+    # v1 draws from v0's stream (the same scale, shape, sizes and placement per instance: a v1
+    # pump is the v0 one guarded and stiffened), so only its spring and collar differ.
     rng = np.random.default_rng(np.random.SeedSequence(
         [GENERATOR_SEED, CATEGORIES.index(category), _STREAM[split]]))
-    return tuple(_draw_instance(category, split, i, rng) for i in range(NUM_INSTANCES[split]))
+    return tuple(_draw_instance(category, split, i, rng, version)
+                 for i in range(NUM_INSTANCES[split]))
 
 
 # --------------------------------------------------------------------------- MJCF builders
@@ -351,6 +392,62 @@ def _dispenser(inst: ObjectInstance) -> str:
 {head}
         <geom name="nozzle" type="box" pos="{_v(0, -(hr + nozzle / 2), hh)}"
               size="{_v(0.004, nozzle / 2, 0.004)}" density="150" rgba="{_PART_RGBA}"/>
+        <site name="handle" pos="{_v(0, 0, 2 * hh)}" size="0.006"/>
+      </body>
+    </body>"""
+
+
+COLLAR_SEGMENTS = 16  # boxes around the v1 pump's opening
+COLLAR_WALL = 0.005  # m, the collar's wall thickness before scaling
+
+
+def _dispenser_v1(inst: ObjectInstance) -> str:
+    """The guarded pump: v0's bottle, neck, stem and head (same sizes), on the v1 spring, the
+    head recessed in a fixed collar whose rim is level with the head's top at rest; the spout
+    is fixed to the collar. Anything wider than the opening (a palm, a finger lying across)
+    stops on the rim before the head moves; a fingertip pushed in presses it."""
+    r, h, nr, nh = inst["bottle_r"], inst["bottle_h"], inst["neck_r"], inst["neck_h"]
+    hr, hh, stroke, nozzle = inst["head_r"], inst["head_h"], inst["stroke"], inst["nozzle_len"]
+    rest = h + nh + stroke + 0.004  # as v0: a full press meets the limit above the neck
+    if inst.shape == "cylinder":
+        head, top, outline = (f'        <geom name="head" type="cylinder" pos="{_v(0, 0, hh)}" '
+                              f'size="{_v(hr, hh)}" density="150" rgba="{_PART_RGBA}"/>',
+                              2 * hh, hr)
+    elif inst.shape == "box":
+        head, top, outline = (f'        <geom name="head" type="box" pos="{_v(0, 0, hh)}" '
+                              f'size="{_v(hr, hr, hh)}" density="150" rgba="{_PART_RGBA}"/>',
+                              2 * hh, hr * np.sqrt(2))  # its corners turn inside the collar
+    else:  # dome
+        head, top, outline = (f'        <geom name="head" type="ellipsoid" pos="{_v(0, 0, hh)}" '
+                              f'size="{_v(hr, hr, 1.6 * hh)}" density="150" '
+                              f'rgba="{_PART_RGBA}"/>', 2.6 * hh, hr)
+    inner = outline + inst["collar_gap"]
+    wall = COLLAR_WALL * inst.scale
+    rim = rest + top  # the collar's top, level with the head's top at rest
+    # A ring of boxes whose outer corners meet, from the bottle's shoulder up to the rim.
+    mid, half_len = inner + wall / 2, (inner + wall) * np.tan(np.pi / COLLAR_SEGMENTS)
+    collar = "\n".join(
+        f'      <geom name="collar{k}" type="box" '
+        f'pos="{_v(mid * np.cos(a), mid * np.sin(a), (h + rim) / 2)}" '
+        f'euler="{_v(0, 0, a)}" size="{_v(wall / 2, half_len, (rim - h) / 2)}" '
+        f'rgba="{_BODY_RGBA}"/>'
+        for k, a in enumerate(np.arange(COLLAR_SEGMENTS) * 2 * np.pi / COLLAR_SEGMENTS))
+    spout_y = -(inner + wall + nozzle / 2)
+    return f"""    <body name="object" pos="{_v(inst['offset_x'], inst['centre_y'], 0)}">
+      <geom name="bottle" type="cylinder" pos="{_v(0, 0, h / 2)}" size="{_v(r, h / 2)}"
+            rgba="{_BODY_RGBA}"/>
+      <geom name="neck" type="cylinder" pos="{_v(0, 0, h + nh / 2)}" size="{_v(nr, nh / 2)}"
+            rgba="{_BODY_RGBA}"/>
+{collar}
+      <geom name="spout" type="box" pos="{_v(0, spout_y, rim - 0.006)}"
+            size="{_v(0.004, nozzle / 2, 0.004)}" rgba="{_BODY_RGBA}"/>
+      <body name="part" pos="{_v(0, 0, rest)}">
+        <joint name="joint" type="slide" axis="0 0 -1" range="{_v(0, stroke)}"
+               stiffness="{_FMT(inst['stiffness'])}" springref="{_FMT(-inst['preload'])}"
+               damping="{_FMT(inst['damping'])}"/>
+        <geom name="stem" type="cylinder" pos="{_v(0, 0, -stroke / 2)}"
+              size="{_v(0.5 * nr, stroke / 2 + 0.002)}" density="150" rgba="{_PART_RGBA}"/>
+{head}
         <site name="handle" pos="{_v(0, 0, 2 * hh)}" size="0.006"/>
       </body>
     </body>"""
