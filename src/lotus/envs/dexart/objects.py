@@ -131,7 +131,7 @@ _RANGES: dict[str, dict[str, tuple[float, float]]] = {
 _DISPENSER_V1_RANGES: dict[str, tuple[float, float]] = {
     **_RANGES["dispenser"], "stiffness": (150.0, 300.0), "preload": (0.010, 0.020),
 }
-# ... and the collar, drawn after everything else so that a v1 instance has its v0 instance's
+# ... and the collar, drawn from a stream of its own so that a v1 instance has its v0 instance's
 # geometry and placement: the gap between the head's outline and the collar's inner wall (a
 # fingertip is 14 mm across; a palm 64 mm wide and 22 mm thick).
 _DISPENSER_V1_EXTRA: dict[str, tuple[float, float]] = {"collar_gap": (0.004, 0.008)}
@@ -178,7 +178,8 @@ class ObjectInstance:
 
 
 def _draw_instance(category: str, split: str, index: int, rng: np.random.Generator,
-                   version: str = "") -> ObjectInstance:
+                   version: str = "",
+                   extra_rng: np.random.Generator | None = None) -> ObjectInstance:
     if split == "seen":  # the two unseen splits share their scale and shape draws
         low, high = SEEN_SCALE
         shape = str(rng.choice(SEEN_SHAPES[category]))
@@ -202,9 +203,9 @@ def _draw_instance(category: str, split: str, index: int, rng: np.random.Generat
         for key in _RESISTANCE_KEYS:
             if key in params:
                 params[key] *= resistance
-    if version == "v1":
+    if extra_rng is not None:  # the v1 collar, from its own stream
         for key, (a, b) in sorted(_DISPENSER_V1_EXTRA.items()):
-            params[key] = float(rng.uniform(a, b)) * scale
+            params[key] = float(extra_rng.uniform(a, b)) * scale
     return ObjectInstance(category=category, split=split, index=index, scale=scale, shape=shape,
                           params=tuple(sorted(params.items())), version=version)
 
@@ -223,11 +224,15 @@ def instances(category: str, split: str,
         raise ValueError(f"dispenser_version must be one of {', '.join(DISPENSER_VERSIONS)}, "
                          f"got {dispenser_version!r}")
     version = dispenser_version if category == "dispenser" else ""
+    seed = [GENERATOR_SEED, CATEGORIES.index(category), _STREAM[split]]
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
     # v1 draws from v0's stream (the same scale, shape, sizes and placement per instance: a v1
-    # pump is the v0 one guarded and stiffened), so only its spring and collar differ.
-    rng = np.random.default_rng(np.random.SeedSequence(
-        [GENERATOR_SEED, CATEGORIES.index(category), _STREAM[split]]))
-    return tuple(_draw_instance(category, split, i, rng, version)
+    # pump is its v0 pump guarded and stiffened; the spring's two draws are the same quantiles
+    # of the new ranges) and its collar from a stream of its own, so only spring and collar
+    # differ.
+    extra = np.random.default_rng(np.random.SeedSequence([*seed, 1])) if version == "v1" \
+        else None
+    return tuple(_draw_instance(category, split, i, rng, version, extra)
                  for i in range(NUM_INSTANCES[split]))
 
 
