@@ -404,13 +404,20 @@ def _dispenser(inst: ObjectInstance) -> str:
 
 COLLAR_SEGMENTS = 16  # boxes around the v1 pump's opening
 COLLAR_WALL = 0.005  # m, the collar's wall thickness before scaling
+COLLAR_RISE = 0.002  # m before scaling: the rim above the head's top at rest
+# The v1 stem's joint limit: the stiff spring (1.5-6 N of preload, up to 12.5 N unseen) on a head
+# of a few grams sank into MuJoCo's default soft limit (solref 0.02) by up to 0.8 of the press
+# threshold, so at rest the head stood up to 9 mm above its nominal top; armature (10 g of
+# reflected inertia in the limit's impedance) and a stiffer limit keep it within 0.05.
+PUMP_LIMIT = 'armature="0.01" solreflimit="0.004 1"'
 
 
 def _dispenser_v1(inst: ObjectInstance) -> str:
     """The guarded pump: v0's bottle, neck, stem and head (same sizes), on the v1 spring, the
-    head recessed in a fixed collar whose rim is level with the head's top at rest; the spout
-    is fixed to the collar. Anything wider than the opening (a palm, a finger lying across)
-    stops on the rim before the head moves; a fingertip pushed in presses it."""
+    head recessed in a fixed collar whose rim stands ``COLLAR_RISE`` (2 mm, scaled) above the
+    head's top at rest; the spout is fixed to the collar. Anything wider than the opening (a
+    palm, a finger lying across it) stops on the rim without touching the head; a fingertip
+    pushed in touches and presses it."""
     r, h, nr, nh = inst["bottle_r"], inst["bottle_h"], inst["neck_r"], inst["neck_h"]
     hr, hh, stroke, nozzle = inst["head_r"], inst["head_h"], inst["stroke"], inst["nozzle_len"]
     rest = h + nh + stroke + 0.004  # as v0: a full press meets the limit above the neck
@@ -428,7 +435,7 @@ def _dispenser_v1(inst: ObjectInstance) -> str:
                               f'rgba="{_PART_RGBA}"/>', 2.6 * hh, hr)
     inner = outline + inst["collar_gap"]
     wall = COLLAR_WALL * inst.scale
-    rim = rest + top  # the collar's top, level with the head's top at rest
+    rim = rest + top + COLLAR_RISE * inst.scale  # the collar's top, just above the head's
     # A ring of boxes whose outer corners meet, from the bottle's shoulder up to the rim.
     mid, half_len = inner + wall / 2, (inner + wall) * np.tan(np.pi / COLLAR_SEGMENTS)
     collar = "\n".join(
@@ -449,7 +456,7 @@ def _dispenser_v1(inst: ObjectInstance) -> str:
       <body name="part" pos="{_v(0, 0, rest)}">
         <joint name="joint" type="slide" axis="0 0 -1" range="{_v(0, stroke)}"
                stiffness="{_FMT(inst['stiffness'])}" springref="{_FMT(-inst['preload'])}"
-               damping="{_FMT(inst['damping'])}"/>
+               damping="{_FMT(inst['damping'])}" {PUMP_LIMIT}/>
         <geom name="stem" type="cylinder" pos="{_v(0, 0, -stroke / 2)}"
               size="{_v(0.5 * nr, stroke / 2 + 0.002)}" density="150" rgba="{_PART_RGBA}"/>
 {head}
