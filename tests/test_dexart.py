@@ -4,6 +4,7 @@ batching and seeding."""
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import pickle
 import warnings
 
@@ -19,6 +20,8 @@ from lotus.envs.dexart.dexart_env import DexArtEnv
 from lotus.envs.dexart.dexart_vec import OBS_SIZE, DexArtVec
 from lotus.envs.dexart.objects import (
     CATEGORIES,
+    COLLAR_RISE,
+    COLLAR_WALL,
     NUM_INSTANCES,
     SEEN_SCALE,
     SEEN_SHAPES,
@@ -37,8 +40,9 @@ from run_helpers import assert_batches_step_alike
 IDS = {"toilet": "lotus/Toilet-v0", "trashcan": "lotus/Trashcan-v0",
        "faucet": "lotus/Faucet-v0", "dispenser": "lotus/Dispenser-v0"}
 # A generalised force on the object's joint that opens every instance within 100 steps, and
-# the direction that opens it (the faucet turns either way; we push it positive).
-DRIVE = {"toilet": 1.0, "trashcan": 1.0, "faucet": 0.05, "dispenser": 3.0}
+# the direction that opens it (the faucet turns either way; we push it positive). The guarded
+# pump's spring (dispenser v1) needs 4-11 N at the threshold of a seen instance.
+DRIVE = {"toilet": 1.0, "trashcan": 1.0, "faucet": 0.05, "dispenser": 15.0}
 
 
 # --------------------------------------------------------------------------- instances
@@ -250,9 +254,12 @@ def test_scripted_sequence_progresses_the_task_and_pays_the_task_reward() -> Non
     assert reward == pytest.approx(dense + 1.0 + 1.2 * (250 - 4))
 
 
-@pytest.mark.parametrize("category", CATEGORIES)
+@pytest.mark.parametrize("category", [*CATEGORIES, "dispenser_v0"])
 def test_gymnasium_ids_and_the_env_checker(category: str) -> None:
-    env = gym.make(IDS[category], objects="unseen")
+    options = {"objects": "unseen"}
+    if category == "dispenser_v0":  # the first, unguarded pump stays selectable
+        category, options["dispenser_version"] = "dispenser", "v0"
+    env = gym.make(IDS[category], **options)
     a, g, o = lab.propositions(category)
     obs, info = env.reset(seed=0)
     assert info["formula"] == parse(f"F ({a} & F ({g} & F {o}))")
@@ -262,7 +269,9 @@ def test_gymnasium_ids_and_the_env_checker(category: str) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         check_env(env.unwrapped, skip_render_check=True)
-        check_env(make_dexart_task(category, objects="unseen"), skip_render_check=True)
+        check_env(make_dexart_task(category, **options), skip_render_check=True)
+    assert env.unwrapped.world.instances[0].version == options.get(
+        "dispenser_version", "v1" if category == "dispenser" else "")
 
 
 # --------------------------------------------------------------------------- batching, seeding
@@ -368,3 +377,136 @@ def test_a_pickled_batch_goes_on_exactly_as_the_original_and_is_small() -> None:
     # across the auto-reset at step 5: new instances drawn, the generators moved on
     assert_batches_step_alike(envs, copy, rng, steps=8, action_size=30)
     assert copy.world.current.tolist() == envs.world.current.tolist()
+
+
+# --------------------------------------------------------------------------- dispenser versions
+
+# sha256 over the MJCF of every toilet, trashcan and faucet instance and every v0 dispenser, in
+# CATEGORIES x SPLITS x index order, as 56c8f4f (before the guarded pump) generated them: the
+# other categories and the first dispenser are bit for bit what the earlier results trained on.
+UNCHANGED_MJCF_SHA256 = "37df3b6954ea625fb6333b6a87cbe6a67cfe751d777d1d1b8f5cd73228ce3ae1"
+# A 1 N push: more than a brushing touch leaves on the head; the v1 spring holds 1.5 N or more.
+LIGHT_PUSH = 1.0
+# Tilting the hand down (ARRx at half its range, nothing else) lands the fingers on the pump.
+TILT = np.zeros((1, 30))
+TILT[0, 3] = 0.5
+# A scripted poke: the hand tilted down with the index and middle fingers straight and the ring
+# and little fingers curled, so that two fingertips go into the collar's opening.
+POKE = np.zeros((1, 30))
+POKE[0, 3] = 0.75
+POKE[0, [9, 10, 11, 13, 14, 15]] = -1.0
+POKE[0, [17, 18, 19, 22, 23, 24]] = 1.0
+
+
+def _best_progress(world: DexArtVec, k: int, action: np.ndarray, steps: int = 60) -> float:
+    """The deepest press (joint progress) of instance ``k`` under a constant action, seed 0."""
+    world.instance = k
+    world.reset_envs([0], [0])
+    best = -np.inf
+    for _ in range(steps):
+        world.step_world(action)
+        best = max(best, float(world.progress[0]))
+    return best
+
+
+def test_the_other_categories_and_dispenser_v0_are_bit_identical_to_before_v1() -> None:
+    digest = hashlib.sha256()
+    for category in CATEGORIES:
+        for split in SPLITS:
+            for inst in instances(category, split, "v0"):
+                digest.update(inst.mjcf().encode())
+    assert digest.hexdigest() == UNCHANGED_MJCF_SHA256
+    # The version picks nothing for the other categories, and they refuse the option.
+    for category in ("toilet", "trashcan", "faucet"):
+        assert instances(category, "seen", "v0") == instances(category, "seen")
+        with pytest.raises(ValueError, match="dispenser only"):
+            DexArtVec(1, category=category, dispenser_version="v0")
+    with pytest.raises(ValueError, match="dispenser_version"):
+        instances("dispenser", "seen", "v2")
+
+
+@pytest.mark.parametrize("split", SPLITS)
+def test_a_v1_pump_is_its_v0_pump_guarded_and_stiffened(split: str) -> None:
+    for old, new in zip(instances("dispenser", split, "v0"), instances("dispenser", split),
+                        strict=True):
+        assert (old.version, new.version) == ("v0", "v1")
+        assert (old.name, old.scale, old.shape) == (new.name, new.scale, new.shape)
+        a, b = dict(old.params), dict(new.params)
+        assert {k for k in b if a.get(k) != b[k]} == {"stiffness", "preload", "collar_gap"}
+        assert b["stiffness"] * b["preload"] >= 1.5 * LIGHT_PUSH  # N before the head moves
+        # Compiled: the rim stands COLLAR_RISE (scaled) above the head's top, and the head's
+        # outline (a box head's corners too) turns inside the opening.
+        model, _ = scene_model(new)
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        head, collar = model.geom("obj/head"), model.geom("obj/collar0")
+        half_height = {int(mujoco.mjtGeom.mjGEOM_CYLINDER): 1}.get(int(head.type[0]), 2)
+        head_top = data.geom("obj/head").xpos[2] + head.size[half_height]
+        rim = data.geom("obj/collar0").xpos[2] + collar.size[2]
+        assert rim - head_top == pytest.approx(COLLAR_RISE * new.scale, abs=2e-5)
+        centre = data.body("obj/part").xpos[:2]
+        inner = np.linalg.norm(data.geom("obj/collar0").xpos[:2] - centre) \
+            - COLLAR_WALL * new.scale / 2
+        outline = head.size[0] * (np.sqrt(2) if new.shape == "box" else 1.0)
+        assert outline < inner < outline + 0.011
+
+
+@pytest.mark.parametrize("split", ["seen", "unseen"])
+def test_a_light_push_presses_a_v0_pump_but_not_a_v1_pump(split: str) -> None:
+    """The preload a brushing touch does not overcome: 1 N on the stem for 50 steps."""
+    def pressed(version: str) -> np.ndarray:
+        world = DexArtVec(1, category="dispenser", objects=split, dispenser_version=version)
+        out = []
+        for k in range(len(world.instances)):
+            world.instance = k
+            world.reset_envs([0], [0])
+            d, idx = world.datas[0], world.index[0]
+            for _ in range(50):
+                d.qfrc_applied[idx.joint_dof] = LIGHT_PUSH
+                world.step_world(np.zeros((1, 30)))
+            out.append(world.progress[0])
+        return np.array(out)
+
+    old, new = pressed("v0"), pressed("v1")
+    assert (old >= 1.0).sum() >= (9 if split == "seen" else 0)  # v0: 9 of 12 seen pressed
+    assert (old > 0.05).all()  # ... and every v0 head gave way
+    assert (np.abs(new) < 0.05).all()  # v1: no head moves by 5% of its threshold
+
+
+def test_a_hand_landing_on_the_guard_does_not_press_a_v1_pump() -> None:
+    """The tilt that pressed 7 of the 12 seen v0 pumps within 60 steps presses no v1 pump:
+    the fingers land on the collar's rim or the spout fixed to it."""
+    old = DexArtVec(1, category="dispenser", dispenser_version="v0")
+    new = DexArtVec(1, category="dispenser")
+    old_best = [_best_progress(old, k, TILT) for k in range(NUM_INSTANCES["seen"])]
+    new_best = [_best_progress(new, k, TILT) for k in range(NUM_INSTANCES["seen"])]
+    assert sum(p >= 1.0 for p in old_best) >= 7
+    assert max(new_best) < 0.1
+    # The hand is on the guard: it touches the collar (and the fixed spout), never the head.
+    new.instance = 1
+    new.reset_envs([0], [0])
+    touched: set[str] = set()
+    for _ in range(60):
+        new.step_world(TILT)
+        d, model = new.datas[0], new.models[0]
+        touched |= {model.geom(g).name for c in d.contact[:d.ncon] for g in c.geom}
+        assert new.touching[0] == 0
+    assert any(name.startswith("obj/collar") for name in touched)
+
+
+def test_a_scripted_poke_presses_a_v1_pump_and_satisfies_the_task() -> None:
+    """Two fingertips pushed into the opening press the guarded pump (real dynamics)."""
+    world = DexArtVec(1, category="dispenser")
+    pressed = lab.propositions("dispenser")[2]
+    for k in (1, 4):
+        assert _best_progress(world, k, POKE) >= 1.0
+    # ... and through the TL-MDP: approached, grasped (two fingertips on the head), pressed.
+    env = make_dexart_task("dispenser", instance=4)
+    env.reset(seed=0)
+    seen: set[str] = set()
+    for _ in range(20):
+        _, _, terminated, _, info = env.step(POKE[0].astype(np.float32))
+        seen |= info["label"]
+        if terminated:
+            break
+    assert terminated and info["success"] and pressed in seen

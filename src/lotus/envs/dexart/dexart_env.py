@@ -19,8 +19,9 @@ from lotus.envs.worlds import BatchOfOneEnv
 
 class DexArtEnv(BatchOfOneEnv):
     """One env; ``options`` are :class:`DexArtVec`'s (``category``, ``objects``, ``instance``,
-    ``episode_length``, ``dense_reward``). ``label()`` gives the propositions true now
-    (approached, grasped, opened / turned / pressed); the reset info also names the instance."""
+    ``episode_length``, ``dense_reward``, ``dispenser_version``). ``label()`` gives the
+    propositions true now (approached, grasped, opened / turned / pressed); the reset info also
+    names the instance."""
 
     metadata = METADATA
     world_type = DexArtVec

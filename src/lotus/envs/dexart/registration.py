@@ -14,7 +14,9 @@
 Keyword arguments: ``task`` (default the category's three-stage task, e.g.
 ``F (lid_approached & F (lid_grasped & F lid_opened))``; any sampler, formula or formula text
 over its propositions), ``objects`` (``"seen"`` or ``"unseen"``), ``instance``, ``task_reward``,
-``timeout_terminal``, ``episode_length``, ``dense_reward`` (weight of R̃). For example::
+``timeout_terminal``, ``episode_length``, ``dense_reward`` (weight of R̃), and for the
+dispenser ``dispenser_version`` (``"v1"``, the guarded pump, default; ``"v0"``, the first, bare
+one: :mod:`lotus.envs.dexart.objects`). For example::
 
     env = gymnasium.make("lotus/Toilet-v0", objects="unseen")
     envs = gymnasium.make_vec("lotus/Faucet-v0", num_envs=8,
