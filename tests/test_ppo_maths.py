@@ -327,3 +327,38 @@ def test_the_episode_tracker_sums_discounted_rewards_by_hand_and_resumes():
     assert again == ended
     resumed.load(None)  # a checkpoint from before the sums were kept
     assert np.isnan(resumed.discounted).all()
+
+
+def test_the_episode_tracker_keeps_start_flags_and_evaluations_powers():
+    """One bookkeeping class for PPO, SAC and evaluation: start flags follow ``done`` (a fresh
+    array each step), checkpoint under the algorithms' old keys, and ``powers`` sums with
+    ``gamma ** t`` exactly as evaluation did before it used the tracker."""
+    from lotus.rl.algorithm import EpisodeTracker
+
+    rng = np.random.default_rng(0)
+    gamma, n = 0.94, 3
+    tracker = EpisodeTracker(n, gamma, powers=True)
+    assert tracker.starts.tolist() == [True] * n
+    discounted, t = np.zeros(n), np.zeros(n, dtype=np.int64)  # evaluation's old sum
+    info = {"episode_return": np.zeros(n), "episode_length": np.zeros(n, dtype=np.int64),
+            "success": np.zeros(n, dtype=bool)}
+    for _ in range(200):
+        reward = rng.normal(size=n).astype(np.float32)
+        done = rng.random(n) < 0.05
+        before = tracker.starts
+        discounted += gamma ** t * reward
+        t += 1
+        ended = tracker.step_indexed(reward, done, info)
+        assert [i for i, _ in ended] == np.flatnonzero(done).tolist()
+        assert [e.discounted for _, e in ended] == discounted[done].tolist()  # to the bit
+        discounted[done], t[done] = 0.0, 0
+        assert tracker.starts is not before and tracker.starts.tolist() == done.tolist()
+    state = tracker.state_dict()
+    assert set(state) == {"episode_discounted", "episode_starts"}
+    other = EpisodeTracker(n, gamma)
+    other.load_state_dict(state)
+    assert other.starts.tolist() == tracker.starts.tolist()
+    other.load_state_dict({})  # a checkpoint from before either key
+    assert not other.starts.any() and np.isnan(other.discounted).all()
+    other.restart()
+    assert other.starts.all() and not other.discounted.any()

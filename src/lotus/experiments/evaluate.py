@@ -16,6 +16,7 @@ from lotus.experiments.config import Config
 from lotus.experiments.factories import make_env
 from lotus.ltl import formula_by_id
 from lotus.rl.agent import Agent, TaskEmbeddingCache
+from lotus.rl.algorithm import EpisodeTracker
 
 
 def _mean_std(values: list[float]) -> dict[str, float | None]:
@@ -41,8 +42,8 @@ def run_episodes(agent: Agent, env, episodes: int, gamma: float, deterministic: 
     quota = np.full(n, episodes // n)
     quota[: episodes % n] += 1
     done_count = np.zeros(n, dtype=np.int64)
-    discounted = np.zeros(n)
-    t = np.zeros(n, dtype=np.int64)
+    # Training's bookkeeping, with γ^t as a power: the discounted returns are what they were.
+    tracker = EpisodeTracker(n, gamma, powers=True)
     out: list[dict[str, float]] = []
     cache = TaskEmbeddingCache(agent)  # weights never change here: one cache for the whole run
     obs, _ = env.reset(seed=seed)
@@ -55,26 +56,23 @@ def run_episodes(agent: Agent, env, episodes: int, gamma: float, deterministic: 
         if agent.continuous:
             action = np.clip(action, agent.action_space.low, agent.action_space.high)
         obs, reward, terminated, truncated, info = env.step(action)
-        discounted += gamma ** t * reward
-        t += 1
         done = terminated | truncated
+        ended = tracker.step_indexed(reward, done, info)
         if recorder is not None and recorder.recording:
             recorder.step(info["label"], done, info)
-        for i in np.flatnonzero(done):
+        for i, episode in ended:
             if done_count[i] < quota[i]:
                 out.append({
-                    "return": float(info["episode_return"][i]),
-                    "discounted_return": float(discounted[i]),
-                    "length": int(info["episode_length"][i]),
-                    "success": bool(info["success"][i]),
-                    "env": int(i),
+                    "return": episode.ret,
+                    "discounted_return": episode.discounted,
+                    "length": episode.length,
+                    "success": episode.success,
+                    "env": i,
                     "episode": int(done_count[i]),
                     "task": start_task[i],
                 })
                 done_count[i] += 1
             start_task[i] = formula_by_id(int(obs["task"][i])).text
-        discounted[done] = 0.0
-        t[done] = 0
     return out
 
 

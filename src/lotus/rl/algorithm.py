@@ -33,29 +33,55 @@ class Episode:
 
 
 class EpisodeTracker:
-    """Each env's discounted return so far (Σ_t γ^t r_t) and γ^t of its next step, turned into
-    an ``Episode`` when the env's episode ends. ``state``/``load`` go into checkpoints, so an
-    episode under way when a run was stopped keeps its sum across the resume."""
+    """The episode bookkeeping of every loop that steps a batched task env (PPO's and SAC's
+    collection, evaluation): per env, the discounted return so far (Σ_t γ^t r_t), its steps,
+    whether its current observation starts an episode (``starts``, what a task-segment add-on
+    redraws on), and an ``Episode`` when the env's episode ends. ``state_dict`` /
+    ``load_state_dict`` go into checkpoints, so an episode under way when a run was stopped
+    keeps its sum and its start flag across the resume.
 
-    def __init__(self, num_envs: int, gamma: float) -> None:
+    ``powers``: γ^t as ``gamma ** t`` (evaluation's sum, kept so that its JSON stays what it
+    was to the last bit) instead of the running product ``γ^t = γ^(t−1) · γ`` that training's
+    checkpoints store; the two differ in the last bits."""
+
+    def __init__(self, num_envs: int, gamma: float, *, powers: bool = False) -> None:
         self.gamma = gamma
+        self.powers = powers
         self.discounted = np.zeros(num_envs)
         self.discount = np.ones(num_envs)
+        # Steps into the episode under way: what ``powers`` raises γ to (not in checkpoints, which
+        # hold the running product).
+        self.steps = np.zeros(num_envs, dtype=np.int64)
+        self.starts = np.ones(num_envs, dtype=bool)  # the current observation starts an episode
 
     def restart(self) -> None:
         """Every env starts a new episode (a reset)."""
         self.discounted[:], self.discount[:] = 0.0, 1.0
+        self.steps[:] = 0
+        self.starts[:] = True
 
     def step(self, reward: np.ndarray, done: np.ndarray, info: dict[str, Any]) -> list[Episode]:
         """Add one step's rewards (the env's own, before any bootstrap an algorithm folds in);
         the episodes that ``done`` ends, from the env's ``episode_return``/``length``/``success``
-        and the tracked sum."""
-        self.discounted += self.discount * reward
-        self.discount *= self.gamma
-        ended = [Episode(float(info["episode_return"][i]), int(info["episode_length"][i]),
-                         bool(info["success"][i]), float(self.discounted[i]))
+        and the tracked sum, in env order."""
+        return [episode for _, episode in self.step_indexed(reward, done, info)]
+
+    def step_indexed(self, reward: np.ndarray, done: np.ndarray, info: dict[str, Any]
+                     ) -> list[tuple[int, Episode]]:
+        """:meth:`step`, each ended episode with the index of its env."""
+        if self.powers:
+            self.discounted += self.gamma ** self.steps * reward
+        else:
+            self.discounted += self.discount * reward
+            self.discount *= self.gamma
+        self.steps += 1
+        ended = [(i, Episode(float(info["episode_return"][i]), int(info["episode_length"][i]),
+                             bool(info["success"][i]), float(self.discounted[i])))
                  for i in np.flatnonzero(done).tolist()]
         self.discounted[done], self.discount[done] = 0.0, 1.0
+        self.steps[done] = 0
+        # A fresh array, never written into: an add-on may still hold the previous one.
+        self.starts = np.array(done, dtype=bool)
         return ended
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
@@ -67,6 +93,17 @@ class EpisodeTracker:
             self.discounted = np.full(len(self.discount), np.nan)
             return
         self.discounted, self.discount = (np.array(a) for a in state)
+
+    def state_dict(self) -> dict[str, Any]:
+        """An algorithm's checkpoint entries (the keys PPO and SAC have always written)."""
+        return {"episode_discounted": self.state(), "episode_starts": self.starts.copy()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Older checkpoints lack both keys: their sums are NaN and no env starts an episode
+        (nothing read the flags before task-level sampling did)."""
+        self.load(state.get("episode_discounted"))
+        self.starts = np.array(state.get("episode_starts",
+                                         np.zeros(len(self.discount), dtype=bool)))
 
 
 class Algorithm(Protocol):

@@ -166,14 +166,17 @@ class PPO:
         self.buffer: RolloutBuffer | None = None
         self.global_step = 0  # environment frames so far (steps × envs)
         self.updates = 0
-        self.episode_tracker = EpisodeTracker(self.num_envs, cfg.gamma)  # the episodes under way
-        # Where the current observation is an episode's first (in checkpoints).
-        self.starts = np.ones(self.num_envs, dtype=bool)
+        # The episodes under way: sums, steps and where the observation starts one.
+        self.episode_tracker = EpisodeTracker(self.num_envs, cfg.gamma)
 
     def reset(self, seed: int | None = None) -> None:
         self.obs, _ = self.env.reset(seed=seed)
         self.episode_tracker.restart()
-        self.starts[:] = True
+
+    @property
+    def starts(self) -> np.ndarray:
+        """Where the current observation is an episode's first (the tracker's)."""
+        return self.episode_tracker.starts
 
     # ------------------------------------------------------------------ rollout
 
@@ -214,9 +217,8 @@ class PPO:
                 action_np = np.clip(action_np, agent.action_space.low, agent.action_space.high)
             obs, reward, terminated, truncated, info = env.step(action_np)
             done = terminated | truncated
-            # Auto-reset: a done env's next observation is its new episode's first.
-            self.starts = np.asarray(done, dtype=bool).copy()
-            episodes += self.episode_tracker.step(reward, done, info)  # the env's own rewards
+            # The env's own rewards; auto-reset: a done env's next observation starts an episode.
+            episodes += self.episode_tracker.step(reward, done, info)
             if self.reward_scaler is not None:
                 reward = self.reward_scaler(reward, done)
             # Either way the step ends its episode for GAE: the next row is another episode's
@@ -376,8 +378,7 @@ class PPO:
             "obs": obs_to_portable(self.obs),
             "global_step": self.global_step,
             "updates": self.updates,
-            "episode_discounted": self.episode_tracker.state(),
-            "episode_starts": self.starts.copy(),
+            **self.episode_tracker.state_dict(),  # episode_discounted, episode_starts
             "representation_state": self.addon.state_dict() if self.addon is not None else {},
             # The agent's obs_norm statistics travel in "model"; the return scaler's here.
             **({"reward_scaler": self.reward_scaler.state_dict()}
@@ -391,9 +392,7 @@ class PPO:
         self.obs = obs_from_portable(state["obs"])
         self.global_step = int(state["global_step"])
         self.updates = int(state["updates"])
-        self.episode_tracker.load(state.get("episode_discounted"))
-        # Older checkpoints have neither: nothing read them before task-level sampling did.
-        self.starts = np.array(state.get("episode_starts", np.zeros(self.num_envs, dtype=bool)))
+        self.episode_tracker.load_state_dict(state)
         if self.addon is not None:
             self.addon.load_state_dict(state.get("representation_state", {}))
         if self.reward_scaler is not None:

@@ -426,8 +426,8 @@ class SAC:
         self.updates = 0  # gradient steps so far
         self._iterations = 0  # collect_and_learn rounds of ``iterate``
         self.update_credit = 0.0  # the fraction of a gradient step owed (utd_ratio)
-        self.episode_tracker = EpisodeTracker(self.num_envs, cfg.gamma)  # the episodes under way
-        self.starts = np.ones(self.num_envs, dtype=bool)  # the observation starts an episode
+        # The episodes under way: sums, steps and where the observation starts one.
+        self.episode_tracker = EpisodeTracker(self.num_envs, cfg.gamma)
 
     @property
     def actor(self) -> Actor:
@@ -453,7 +453,11 @@ class SAC:
     def reset(self, seed: int | None = None) -> None:
         self.obs, _ = self.env.reset(seed=seed)
         self.episode_tracker.restart()
-        self.starts[:] = True
+
+    @property
+    def starts(self) -> np.ndarray:
+        """Where the current observation is an episode's first (the tracker's)."""
+        return self.episode_tracker.starts
 
     # ------------------------------------------------------------------ acting
 
@@ -513,9 +517,9 @@ class SAC:
             self.buffer.add(obs["obs"], obs["task"], action, reward, real_next["obs"],
                             real_next["task"], terminated, extras)
             self.obs = next_obs
-            self.starts = np.asarray(done, dtype=bool).copy()
             self.global_step += self.num_envs
 
+            # Also marks the envs whose next observation starts an episode (auto-reset).
             episodes += self.episode_tracker.step(reward, done, info)
 
             if self.global_step >= cfg.learning_starts:
@@ -776,8 +780,7 @@ class SAC:
             "updates": self.updates,
             "iterations": self._iterations,
             "update_credit": self.update_credit,
-            "episode_discounted": self.episode_tracker.state(),
-            "episode_starts": self.starts.copy(),
+            **self.episode_tracker.state_dict(),  # episode_discounted, episode_starts
             "representation_state": self.addon.state_dict() if self.addon is not None else {},
             # Only with the hierarchical head: a flat run's checkpoint keeps its old keys.
             **({} if self.hybrid is None else {
@@ -801,8 +804,7 @@ class SAC:
         self.updates = int(state["updates"])
         self._iterations = int(state["iterations"])
         self.update_credit = float(state["update_credit"])
-        self.episode_tracker.load(state["episode_discounted"])
-        self.starts = np.array(state["episode_starts"])
+        self.episode_tracker.load_state_dict(state)
         if self.addon is not None:
             self.addon.load_state_dict(state["representation_state"])
         if self.hybrid is not None:
