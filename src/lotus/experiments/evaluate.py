@@ -15,8 +15,8 @@ import torch
 from lotus.experiments.config import Config
 from lotus.experiments.factories import make_env
 from lotus.ltl import formula_by_id
-from lotus.rl.agent import Agent, TaskEmbeddingCache
-from lotus.rl.algorithm import EpisodeTracker
+from lotus.rl.agent import TaskEmbeddingCache
+from lotus.rl.algorithm import EpisodeTracker, Policy
 
 
 def _mean_std(values: list[float]) -> dict[str, float | None]:
@@ -26,7 +26,7 @@ def _mean_std(values: list[float]) -> dict[str, float | None]:
     return {"mean": float(a.mean()), "std": float(a.std())}
 
 
-def run_episodes(agent: Agent, env, episodes: int, gamma: float, deterministic: bool = False,
+def run_episodes(agent: Policy, env, episodes: int, gamma: float, deterministic: bool = False,
                  seed: int | None = None, recorder: Any = None,
                  env_name: str = "") -> list[dict[str, Any]]:
     """Per-episode ``return``, ``discounted_return``, ``length``, ``success``, and where it ran:
@@ -90,7 +90,7 @@ def summarise(records: list[dict[str, float]]) -> dict[str, Any]:
 
 
 def evaluate(
-    agent: Agent,
+    agent: Policy,
     cfg: Config,
     tasks: str | None = None,
     episodes: int = 100,

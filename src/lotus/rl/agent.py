@@ -21,6 +21,7 @@ from torch.nn import functional as F
 
 from lotus.ltl.formula import Formula, formulas_by_ids
 from lotus.representation.addon import TaskAddon
+from lotus.rl.algorithm import Policy
 from lotus.rl.networks import make_obs_net, mlp
 from lotus.rl.normalize import ObsNormalizer
 
@@ -268,7 +269,7 @@ class TaskEmbeddingCache:
     (evaluation does; PPO's rollout buffer holds its own and the cache lives one rollout).
     """
 
-    def __init__(self, agent: Agent) -> None:
+    def __init__(self, agent: Policy) -> None:
         self.agent = agent
         self._row: dict[int, int] = {}
         self._chunks: list[torch.Tensor] = []

@@ -1,20 +1,20 @@
-"""What every RL algorithm offers the training loop (``lotus.experiments.train``).
+"""What every RL algorithm offers the training loop (``lotus.experiments.train``), and what its
+policy offers evaluation.
 
 An ``Algorithm`` owns its agent, optimisers, buffers, counters and generators; the loop only calls
 ``reset`` once, ``iterate`` until the frame budget is spent, and ``state_dict`` /
 ``load_state_dict`` for checkpoints. The environment is the algorithm's (``env``) but the loop
 saves and restores it (``lotus.experiments.checkpoint.env_state``), since how an env is stored does
-not depend on the algorithm. ``policy`` is what evaluation and recording act with: an ``nn.Module``
-with ``act(obs, task_ids, deterministic, cache)``, ``continuous``, ``action_space`` and the task
-embedding interface of ``lotus.rl.agent.TaskEmbeddingCache`` (``task_dim``, ``embed_tasks``,
-``device``).
+not depend on the algorithm. ``policy`` is what evaluation, recording and ``lotus.load`` act
+with: a ``Policy`` (below), which PPO's ``Agent`` and SAC's ``SACAgent`` both are.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
+import gymnasium as gym
 import numpy as np
 import torch
 from torch import nn
@@ -106,6 +106,44 @@ class EpisodeTracker:
                                          np.zeros(len(self.discount), dtype=bool)))
 
 
+@runtime_checkable
+class Policy(Protocol):
+    """What evaluation (``lotus.experiments.evaluate``), recording, ``lotus.load`` and the task
+    embedding cache (``lotus.rl.agent.TaskEmbeddingCache``) use of an agent, and nothing more:
+    an agent of a new algorithm is evaluated once it has these. An ``nn.Module`` (evaluation
+    switches it to ``eval()`` and back). Acting outside training needs no episode-start flags:
+    it conditions on the task representation's mean (``eval_embedding``), which does not depend
+    on where an episode starts."""
+
+    continuous: bool  # a Box action space (evaluation clips the actions into it)
+    action_space: gym.Space
+    obs_shape: tuple[int, ...]  # one observation's (``lotus.load(...).act`` tells one from many)
+    task_dim: int  # the width of ``embed_tasks``'s rows (0: no task input)
+    training: bool
+
+    @property
+    def device(self) -> torch.device: ...
+
+    @property
+    def encoder(self) -> nn.Module:
+        """The task encoder (the embedding cache asks it for reusable weight tensors)."""
+
+    def act(self, obs: np.ndarray, task_ids: np.ndarray, deterministic: bool = False,
+            cache: Any = None) -> np.ndarray:
+        """Env actions for observations ``[B, ...]`` and formula ids ``[B]`` (``cache``: a
+        ``TaskEmbeddingCache`` over this policy, or None)."""
+
+    def obs_tensor(self, obs: np.ndarray | torch.Tensor) -> torch.Tensor:
+        """Raw observations as the networks take them (normalised where the agent does)."""
+
+    def embed_tasks(self, task_ids: np.ndarray) -> torch.Tensor:
+        """The task embeddings ``[B, task_dim]`` the policy acts on, before ``eval_embedding``."""
+
+    def train(self, mode: bool = True) -> Any: ...
+
+    def eval(self) -> Any: ...
+
+
 class Algorithm(Protocol):
     env: Any
     global_step: int  # environment frames so far (steps × envs)
@@ -115,8 +153,8 @@ class Algorithm(Protocol):
         """``iterate`` calls so far (the ``update`` column of progress.csv; PPO: updates)."""
 
     @property
-    def policy(self) -> nn.Module:
-        """The acting agent (see the module docstring)."""
+    def policy(self) -> Policy:
+        """The acting agent."""
 
     def reset(self, seed: int | None = None) -> None:
         """Reset the environments (a fresh run; a resumed one loads its state instead)."""
