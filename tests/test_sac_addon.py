@@ -14,7 +14,7 @@ import torch
 from lotus.experiments.config import Config
 from lotus.experiments.factories import agent_spec, build_trainer, make_env, seed_everything
 from lotus.representation.addon import AddonBatch, LotusAddon
-from lotus.rl.sac import SAC, SACConfig
+from lotus.rl.sac import SAC, SACAgent, SACConfig
 
 
 def config(out, encoder: str, addon_samples: str = "redraw", **representation) -> Config:
@@ -92,11 +92,17 @@ class RecordingAddon(LotusAddon):
 
 
 def test_the_redrawn_tlpg_signal_is_the_value_of_acting_on_the_sample(tmp_path):
-    sac = filled(config(tmp_path, "lotus", "redraw", init_std=0.3))
-    recorder = RecordingAddon(sac.addon.module, seed=3)
-    sac.addon = sac.agent.addon = recorder
-    batch = sac.buffer.sample(32, np.random.default_rng(1))
-    agent = sac.agent
+    filled_sac = filled(config(tmp_path, "lotus", "redraw", init_std=0.3))
+    # The recording add-on is given to a new agent as it is built (the add-on is the agent's
+    # conditioning core's, never set afterwards), with the filled agent's weights.
+    old = filled_sac.agent
+    recorder = RecordingAddon(filled_sac.addon.module, seed=3)
+    agent = SACAgent(old.obs_shape, old.action_space, old.encoder, actor_hidden=[32, 32],
+                     critic_hidden=[32, 32], addon=recorder)
+    agent.load_state_dict(old.state_dict())
+    sac = SAC(agent, filled_sac.env, filled_sac.cfg, seed=3)
+    assert sac.addon is agent.conditioning.addon is recorder
+    batch = filled_sac.buffer.sample(32, np.random.default_rng(1))
     with torch.no_grad():  # the networks before the step, as the update sees them
         psi = agent.embed_tasks(batch.tasks)
         actor = [p.clone() for p in agent.actor.parameters()]

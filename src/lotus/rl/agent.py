@@ -22,6 +22,7 @@ from torch.nn import functional as F
 from lotus.ltl.formula import Formula, formulas_by_ids
 from lotus.representation.addon import TaskAddon
 from lotus.rl.algorithm import Policy
+from lotus.rl.conditioning import TaskConditioning
 from lotus.rl.networks import make_obs_net, mlp
 from lotus.rl.normalize import ObsNormalizer
 
@@ -90,8 +91,11 @@ class Agent(nn.Module):
         self.action_space = action_space
         self.task_grad = task_grad
         self.obs_net = make_obs_net(obs_net, self.obs_shape)
-        self.encoder = encoder
-        self.task_dim = int(encoder.output_dim)
+        self.encoder = encoder  # registered here: its parameters come after obs_net's
+        # Encoding, the add-on's say over what the heads see, and the algorithm's add-on groups
+        # (shared with SACAgent); a plain object, so the state_dict keys stay the module's.
+        self.conditioning = TaskConditioning(encoder, addon)
+        self.task_dim = self.conditioning.task_dim
         features = self.obs_net.output_dim + self.task_dim
         if isinstance(action_space, gym.spaces.Discrete):
             self.continuous = False
@@ -104,7 +108,6 @@ class Agent(nn.Module):
         else:
             raise ValueError(f"unsupported action space {action_space}")
         self.critic = mlp(features, critic_hidden, 1, nn.Tanh, out_gain=1.0)
-        self.addon = addon
         if addon is not None:
             # A submodule: its parameters are in the optimiser, the clipping and state_dict.
             self.representation = addon.module
@@ -127,6 +130,11 @@ class Agent(nn.Module):
     def device(self) -> torch.device:
         return next(self.parameters()).device
 
+    @property
+    def addon(self) -> TaskAddon | None:
+        """The representation add-on (the conditioning core's; given to the constructor)."""
+        return self.conditioning.addon
+
     def obs_tensor(self, obs: np.ndarray | torch.Tensor) -> torch.Tensor:
         """Observations as the networks take them: float, on the device, normalised if the
         agent has ``obs_norm``."""
@@ -135,10 +143,7 @@ class Agent(nn.Module):
 
     def embed_tasks(self, task_ids: np.ndarray) -> torch.Tensor:
         """Encoder output ``[B, d]`` for formula ids (distinct formulas are encoded once)."""
-        if self.task_dim == 0:
-            return torch.zeros(len(task_ids), 0, device=self.device)
-        mean = self.encoder.encode_ids(np.asarray(task_ids, dtype=np.int64), self.device)
-        return mean if self.addon is None else self.addon.squash(mean)
+        return self.conditioning.embed(task_ids, self.device)
 
     def heads(self, obs: torch.Tensor, task_embedding: torch.Tensor
               ) -> tuple[Distribution, torch.Tensor]:
@@ -169,22 +174,17 @@ class Agent(nn.Module):
 
     def rollout_embedding(self, mean: torch.Tensor, task_ids: np.ndarray, starts: np.ndarray
                           ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-        """What the heads see in a rollout step, and per-step tensors to store with it.
-
-        ``task_ids [N]`` are the ids the heads are conditioned on and ``starts`` (bool ``[N]``)
-        marks the envs whose episode starts at this step: an add-on that holds one sample per
-        task segment (LOTUS's task-level sampling) redraws where either changed."""
-        if self.addon is None:
-            return mean, {}
-        return self.addon.rollout_embedding(mean, task_ids, starts)
+        """What the heads see in a rollout step, and per-step tensors to store with it
+        (``TaskConditioning.rollout_embedding``)."""
+        return self.conditioning.rollout_embedding(mean, task_ids, starts)
 
     def update_embedding(self, mean: torch.Tensor, extras: dict[str, torch.Tensor]) -> torch.Tensor:
         """What the heads see in a PPO minibatch, given the stored per-step tensors."""
-        return mean if self.addon is None else self.addon.update_embedding(mean, extras)
+        return self.conditioning.update_embedding(mean, extras)
 
     def eval_embedding(self, mean: torch.Tensor) -> torch.Tensor:
         """What the heads see when acting outside training (``act``) and in value bootstraps."""
-        return mean if self.addon is None else self.addon.eval_embedding(mean)
+        return self.conditioning.eval_embedding(mean)
 
     # Hook for encoders that offer several readings of one task (DeepLTL: the task's accepting
     # reach-avoid paths). PPO's rollout calls it before acting and stores what it returns, so

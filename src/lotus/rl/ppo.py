@@ -149,17 +149,16 @@ class PPO:
                 cfg.norm_obs, "without" if cfg.norm_obs else "with"))
         self.reward_scaler = (ReturnScaler(self.num_envs, cfg.gamma, cfg.clip_reward)
                               if cfg.norm_reward else None)
+        # The add-on's optimiser and clip groups, generators, statistics and state.
+        self.conditioning = agent.conditioning
         params = list(agent.parameters())
-        encoder = list(agent.encoder.parameters())
-        groups = None if self.addon is None else self.addon.param_groups(params, encoder, cfg.lr)
         # fused: one kernel for all parameters (3x faster than the per-tensor loop on CPU).
-        self.optimizer = torch.optim.Adam(groups or params, lr=cfg.lr, eps=cfg.adam_eps,
-                                          fused=True)
+        self.optimizer = torch.optim.Adam(self.conditioning.optimizer_groups(params, cfg.lr),
+                                          lr=cfg.lr, eps=cfg.adam_eps, fused=True)
         self.cache = TaskEmbeddingCache(agent)
         self.extra_losses: tuple[LossHook, ...] = tuple(extra_losses)
         self.batch_hooks: tuple[BatchHook, ...] = tuple(batch_hooks)
-        self.clip_groups: list[list[nn.Parameter]] = (
-            [params] if self.addon is None else self.addon.clip_groups(params, encoder))
+        self.clip_groups: list[list[nn.Parameter]] = self.conditioning.clip_groups(params)
         # Minibatch shuffling has its own generator, so it is saved and restored with the run.
         self.shuffle_rng = torch.Generator().manual_seed(seed)
         self.obs: dict[str, np.ndarray] | None = None
@@ -359,13 +358,12 @@ class PPO:
         """One rollout and one update; the add-on's statistics of the update come last."""
         episodes = self.collect()
         stats = self.update()
-        if self.addon is not None:
-            stats.update(self.addon.pop_stats())
+        stats.update(self.conditioning.pop_stats())
         return episodes, stats
 
     def generators(self) -> dict[str, torch.Generator]:
         """The add-on's generators (minibatch shuffling is saved apart, in ``state_dict``)."""
-        return self.addon.generators() if self.addon is not None else {}
+        return self.conditioning.generators()
 
     def state_dict(self) -> dict[str, Any]:
         """Weights, Adam's moments, the shuffling generator, the current observation (tasks as
@@ -379,7 +377,7 @@ class PPO:
             "global_step": self.global_step,
             "updates": self.updates,
             **self.episode_tracker.state_dict(),  # episode_discounted, episode_starts
-            "representation_state": self.addon.state_dict() if self.addon is not None else {},
+            "representation_state": self.conditioning.state_dict(),
             # The agent's obs_norm statistics travel in "model"; the return scaler's here.
             **({"reward_scaler": self.reward_scaler.state_dict()}
                if self.reward_scaler is not None else {}),
@@ -393,8 +391,7 @@ class PPO:
         self.global_step = int(state["global_step"])
         self.updates = int(state["updates"])
         self.episode_tracker.load_state_dict(state)
-        if self.addon is not None:
-            self.addon.load_state_dict(state.get("representation_state", {}))
+        self.conditioning.load_state_dict(state.get("representation_state", {}))
         if self.reward_scaler is not None:
             if "reward_scaler" not in state:
                 raise ValueError("this checkpoint was written without ppo.norm_reward: it cannot "

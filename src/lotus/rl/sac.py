@@ -48,6 +48,7 @@ from torch.nn import functional as F
 
 from lotus.representation.addon import AddonBatch, TaskAddon
 from lotus.rl.algorithm import Episode, EpisodeTracker, obs_from_portable, obs_to_portable
+from lotus.rl.conditioning import TaskConditioning
 from lotus.rl.networks import make_obs_net, mlp
 from lotus.rl.normalize import ObsNormalizer
 from lotus.rl.replay import ReplayBatch, ReplayBuffer
@@ -254,7 +255,9 @@ class SACAgent(nn.Module):
             self.actor = HybridActor(self.obs_shape, obs_net, self.task_dim, hybrid,
                                      actor_hidden)
         self.critic = Critic(self.obs_shape, obs_net, encoder, self.action_dim, critic_hidden)
-        self.addon = addon
+        # Encoding, the add-on's say over what the heads see, and SAC's add-on groups (shared
+        # with PPO's Agent); a plain object: the encoder stays registered inside the critic.
+        self.conditioning = TaskConditioning(encoder, addon)
         if addon is not None:
             self.representation = addon.module
         # Registered only when on, so that an agent without it has the same state_dict as
@@ -266,6 +269,11 @@ class SACAgent(nn.Module):
     @property
     def encoder(self) -> nn.Module:
         return self.critic.encoder
+
+    @property
+    def addon(self) -> TaskAddon | None:
+        """The representation add-on (the conditioning core's; given to the constructor)."""
+        return self.conditioning.addon
 
     @property
     def device(self) -> torch.device:
@@ -283,21 +291,19 @@ class SACAgent(nn.Module):
         return self.embed_with(self.critic, task_ids)
 
     def embed_with(self, critic: Critic, task_ids: np.ndarray) -> torch.Tensor:
-        mean = critic.embed(task_ids)
-        return mean if self.addon is None else self.addon.squash(mean)
+        """ψ̂ from ``critic``'s encoder: the online one, or the target critic's copy."""
+        return self.conditioning.embed(task_ids, self.device, critic.encoder)
 
     def rollout_embedding(self, mean: torch.Tensor, task_ids: np.ndarray, starts: np.ndarray
                           ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-        if self.addon is None:
-            return mean, {}
-        return self.addon.rollout_embedding(mean, task_ids, starts)
+        return self.conditioning.rollout_embedding(mean, task_ids, starts)
 
     def update_embedding(self, mean: torch.Tensor, extras: dict[str, torch.Tensor]
                          ) -> torch.Tensor:
-        return mean if self.addon is None else self.addon.update_embedding(mean, extras)
+        return self.conditioning.update_embedding(mean, extras)
 
     def eval_embedding(self, mean: torch.Tensor) -> torch.Tensor:
-        return mean if self.addon is None else self.addon.eval_embedding(mean)
+        return self.conditioning.eval_embedding(mean)
 
     def select_tasks(self, obs: Any, task_ids: np.ndarray, cache: Any = None) -> np.ndarray:
         return task_ids
@@ -381,18 +387,13 @@ class SAC:
                                else float(cfg.target_entropy))
         adam = {"fused": True} if self.device.type in ("cpu", "cuda") else {}
         # The critic's optimiser also holds the add-on's parameters: its loss joins the critic's.
-        critic_params = list(agent.critic.parameters())
-        if self.addon is not None:
-            critic_params += list(self.addon.module.parameters())
-        encoder = list(agent.encoder.parameters())
-        groups = (None if self.addon is None
-                  else self.addon.param_groups(critic_params, encoder, cfg.critic_lr))
-        self.critic_clip_groups = ([critic_params] if self.addon is None
-                                   else self.addon.clip_groups(critic_params, encoder))
+        conditioning = self.conditioning = agent.conditioning
+        critic_params = list(agent.critic.parameters()) + conditioning.addon_parameters()
+        self.critic_clip_groups = conditioning.clip_groups(critic_params)
         self.actor_optimizer = torch.optim.Adam(agent.actor.parameters(), lr=cfg.actor_lr,
                                                 **adam)
-        self.critic_optimizer = torch.optim.Adam(groups or critic_params, lr=cfg.critic_lr,
-                                                 **adam)
+        self.critic_optimizer = torch.optim.Adam(
+            conditioning.optimizer_groups(critic_params, cfg.critic_lr), lr=cfg.critic_lr, **adam)
         self.alpha_optimizer = torch.optim.Adam([self.log_alpha], lr=cfg.alpha_lr)
         if cfg.normalize_obs != (agent.obs_normalizer is not None):
             raise ValueError(f"SAC: sac.normalize_obs is {cfg.normalize_obs} but the agent was "
@@ -749,13 +750,12 @@ class SAC:
         statistics come last."""
         episodes, stats = self.collect_and_learn(self.cfg.steps_per_iteration)
         self._iterations += 1
-        if self.addon is not None:
-            stats.update(self.addon.pop_stats())
+        stats.update(self.conditioning.pop_stats())
         return episodes, stats
 
     def generators(self) -> dict[str, torch.Generator]:
         """The add-on's generators (SAC's own are in ``state_dict``)."""
-        return self.addon.generators() if self.addon is not None else {}
+        return self.conditioning.generators()
 
     # ------------------------------------------------------------------ checkpoints
 
@@ -781,7 +781,7 @@ class SAC:
             "iterations": self._iterations,
             "update_credit": self.update_credit,
             **self.episode_tracker.state_dict(),  # episode_discounted, episode_starts
-            "representation_state": self.addon.state_dict() if self.addon is not None else {},
+            "representation_state": self.conditioning.state_dict(),
             # Only with the hierarchical head: a flat run's checkpoint keeps its old keys.
             **({} if self.hybrid is None else {
                 "log_alpha_task": self.log_alpha_task.detach().clone(),
@@ -805,8 +805,7 @@ class SAC:
         self._iterations = int(state["iterations"])
         self.update_credit = float(state["update_credit"])
         self.episode_tracker.load_state_dict(state)
-        if self.addon is not None:
-            self.addon.load_state_dict(state["representation_state"])
+        self.conditioning.load_state_dict(state["representation_state"])
         if self.hybrid is not None:
             with torch.no_grad():
                 self.log_alpha_task.copy_(state["log_alpha_task"])
