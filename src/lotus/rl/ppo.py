@@ -149,31 +149,33 @@ class PPO:
                 cfg.norm_obs, "without" if cfg.norm_obs else "with"))
         self.reward_scaler = (ReturnScaler(self.num_envs, cfg.gamma, cfg.clip_reward)
                               if cfg.norm_reward else None)
+        # The add-on's optimiser and clip groups, generators, statistics and state.
+        self.conditioning = agent.conditioning
         params = list(agent.parameters())
-        encoder = list(agent.encoder.parameters())
-        groups = None if self.addon is None else self.addon.param_groups(params, encoder, cfg.lr)
         # fused: one kernel for all parameters (3x faster than the per-tensor loop on CPU).
-        self.optimizer = torch.optim.Adam(groups or params, lr=cfg.lr, eps=cfg.adam_eps,
-                                          fused=True)
+        self.optimizer = torch.optim.Adam(self.conditioning.optimizer_groups(params, cfg.lr),
+                                          lr=cfg.lr, eps=cfg.adam_eps, fused=True)
         self.cache = TaskEmbeddingCache(agent)
         self.extra_losses: tuple[LossHook, ...] = tuple(extra_losses)
         self.batch_hooks: tuple[BatchHook, ...] = tuple(batch_hooks)
-        self.clip_groups: list[list[nn.Parameter]] = (
-            [params] if self.addon is None else self.addon.clip_groups(params, encoder))
+        self.clip_groups: list[list[nn.Parameter]] = self.conditioning.clip_groups(params)
         # Minibatch shuffling has its own generator, so it is saved and restored with the run.
         self.shuffle_rng = torch.Generator().manual_seed(seed)
         self.obs: dict[str, np.ndarray] | None = None
         self.buffer: RolloutBuffer | None = None
         self.global_step = 0  # environment frames so far (steps × envs)
         self.updates = 0
-        self.episode_tracker = EpisodeTracker(self.num_envs, cfg.gamma)  # the episodes under way
-        # Where the current observation is an episode's first (in checkpoints).
-        self.starts = np.ones(self.num_envs, dtype=bool)
+        # The episodes under way: sums, steps and where the observation starts one.
+        self.episode_tracker = EpisodeTracker(self.num_envs, cfg.gamma)
 
     def reset(self, seed: int | None = None) -> None:
         self.obs, _ = self.env.reset(seed=seed)
         self.episode_tracker.restart()
-        self.starts[:] = True
+
+    @property
+    def starts(self) -> np.ndarray:
+        """Where the current observation is an episode's first (the tracker's)."""
+        return self.episode_tracker.starts
 
     # ------------------------------------------------------------------ rollout
 
@@ -214,9 +216,8 @@ class PPO:
                 action_np = np.clip(action_np, agent.action_space.low, agent.action_space.high)
             obs, reward, terminated, truncated, info = env.step(action_np)
             done = terminated | truncated
-            # Auto-reset: a done env's next observation is its new episode's first.
-            self.starts = np.asarray(done, dtype=bool).copy()
-            episodes += self.episode_tracker.step(reward, done, info)  # the env's own rewards
+            # The env's own rewards; auto-reset: a done env's next observation starts an episode.
+            episodes += self.episode_tracker.step(reward, done, info)
             if self.reward_scaler is not None:
                 reward = self.reward_scaler(reward, done)
             # Either way the step ends its episode for GAE: the next row is another episode's
@@ -357,13 +358,12 @@ class PPO:
         """One rollout and one update; the add-on's statistics of the update come last."""
         episodes = self.collect()
         stats = self.update()
-        if self.addon is not None:
-            stats.update(self.addon.pop_stats())
+        stats.update(self.conditioning.pop_stats())
         return episodes, stats
 
     def generators(self) -> dict[str, torch.Generator]:
         """The add-on's generators (minibatch shuffling is saved apart, in ``state_dict``)."""
-        return self.addon.generators() if self.addon is not None else {}
+        return self.conditioning.generators()
 
     def state_dict(self) -> dict[str, Any]:
         """Weights, Adam's moments, the shuffling generator, the current observation (tasks as
@@ -376,9 +376,8 @@ class PPO:
             "obs": obs_to_portable(self.obs),
             "global_step": self.global_step,
             "updates": self.updates,
-            "episode_discounted": self.episode_tracker.state(),
-            "episode_starts": self.starts.copy(),
-            "representation_state": self.addon.state_dict() if self.addon is not None else {},
+            **self.episode_tracker.state_dict(),  # episode_discounted, episode_starts
+            "representation_state": self.conditioning.state_dict(),
             # The agent's obs_norm statistics travel in "model"; the return scaler's here.
             **({"reward_scaler": self.reward_scaler.state_dict()}
                if self.reward_scaler is not None else {}),
@@ -391,11 +390,8 @@ class PPO:
         self.obs = obs_from_portable(state["obs"])
         self.global_step = int(state["global_step"])
         self.updates = int(state["updates"])
-        self.episode_tracker.load(state.get("episode_discounted"))
-        # Older checkpoints have neither: nothing read them before task-level sampling did.
-        self.starts = np.array(state.get("episode_starts", np.zeros(self.num_envs, dtype=bool)))
-        if self.addon is not None:
-            self.addon.load_state_dict(state.get("representation_state", {}))
+        self.episode_tracker.load_state_dict(state)
+        self.conditioning.load_state_dict(state.get("representation_state", {}))
         if self.reward_scaler is not None:
             if "reward_scaler" not in state:
                 raise ValueError("this checkpoint was written without ppo.norm_reward: it cannot "
