@@ -80,8 +80,7 @@ def main(argv: list[str] | None = None) -> int:
             start, cpu_start = time.perf_counter(), time.process_time()
             for _ in range(args.updates):
                 sac.update(sac.buffer.sample(sac.cfg.batch_size, sac.np_rng, sac.device))
-            if sac.addon is not None:
-                sac.addon.pop_stats()
+            sac.conditioning.pop_stats()
             learn, learn_cpu = time.perf_counter() - start, time.process_time() - cpu_start
             if round_:
                 frame_rate[name].append(args.steps * sac.num_envs / collect)

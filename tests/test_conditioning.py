@@ -56,3 +56,28 @@ def test_without_an_addon_the_core_is_the_encoder_itself():
     assert core.addon_parameters() == [] and core.generators() == {} and core.pop_stats() == {}
     assert core.state_dict() == {}
     core.load_state_dict({"anything": 1})  # ignored without an add-on
+
+
+def test_the_addons_loss_statistics_leave_with_its_terms_and_the_core_averages_them():
+    class Addon:
+        """The least of an add-on ``TaskConditioning.loss`` / ``pop_stats`` call."""
+
+        def __init__(self) -> None:
+            self.calls = 0
+
+        def loss(self, batch):
+            self.calls += 1
+            return {"rep_x": torch.tensor(2.0 * self.calls)}, {"x_loss": float(self.calls)}
+
+        def stats(self):
+            return {"task_std_mean": 0.5}
+
+    class Encoder(torch.nn.Module):
+        output_dim = 1
+
+    core = TaskConditioning(Encoder(), Addon())
+    assert core.loss(None) == {"rep_x": torch.tensor(2.0)}
+    core.loss(None)
+    # The mean over the calls since the last pop, then the add-on's state statistics.
+    assert list(core.pop_stats().items()) == [("x_loss", 1.5), ("task_std_mean", 0.5)]
+    assert core.pop_stats() == {"task_std_mean": 0.5}  # nothing since

@@ -241,10 +241,11 @@ def test_tlpg_variant_routes_bisimulation_nowhere(tmp_path):
     mb = full_minibatch(ppo, batch)
     _, out = ppo_loss(ppo.agent, mb, cfg.ppo)
     addon = ppo.agent.addon
-    terms = addon.loss(AddonBatch(out.task_embedding, mb.actions, mb.rewards, mb.ends, mb.extras,
-                                  returns=mb.returns, advantages=mb.advantages, values=mb.values))
+    terms, stats = addon.loss(AddonBatch(out.task_embedding, mb.actions, mb.rewards, mb.ends,
+                                         mb.extras, returns=mb.returns,
+                                         advantages=mb.advantages, values=mb.values))
     assert set(terms) == {"rep_tlpg", "rep_dynamics"}
-    assert addon.pop_stats()["bisim_loss"] > 0
+    assert stats["bisim_loss"] > 0
 
 
 def _task_spread_along_training(cfg: Config, updates: int) -> tuple[float, float]:

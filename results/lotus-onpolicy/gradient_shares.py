@@ -76,7 +76,7 @@ def shares(run: Path) -> tuple[int, dict[str, float]]:
                        extras={k: v[idx] for k, v in captured["extras"].items()})
         terms, out = ppo_loss(agent, mb, ppo.cfg)
         mean = out.task_embedding
-        rep_terms = agent.addon.loss(AddonBatch(
+        rep_terms, _ = agent.addon.loss(AddonBatch(
             mean, mb.actions, mb.rewards, mb.ends, mb.extras, returns=mb.returns,
             advantages=mb.advantages, values=mb.values))
         rl = flat_grad(terms["loss"], params)

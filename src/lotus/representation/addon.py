@@ -11,13 +11,14 @@ built; nothing is patched onto an object afterwards. The algorithm asks it:
   encoder output (``resample``: what ``rollout_embedding`` stores, drawn from the loss generator);
 - whether its losses need ψ̂ of the next task (``needs_next_embedding``): the algorithm then puts
   it, detached, in the batch as ``next_mean``;
-- its losses on a batch (``loss(AddonBatch)``: weighted terms, each added to the loss whose
-  backward reaches the encoder: PPO's loss, SAC's critic loss);
+- its losses on a batch (``loss(AddonBatch) -> (terms, stats)``: weighted terms, each added to
+  the loss whose backward reaches the encoder: PPO's loss, SAC's critic loss, and the batch's
+  statistics as floats, which the agent's ``TaskConditioning`` averages over an iteration);
 - its optimiser groups (``param_groups``) and gradient-clip groups (``clip_groups``), given the
   parameters the algorithm would optimise and clip together and the encoder's among them;
 - its random generators (``generators``, saved with the checkpoint's RNG state), its own state
-  (``state_dict``/``load_state_dict``: held task-level samples) and its logged statistics since
-  the last call (``pop_stats``).
+  (``state_dict``/``load_state_dict``: held task-level samples) and the statistics of its state
+  now (``stats``: e.g. ϱ), logged after the iteration's means.
 
 ``module`` is the add-on's ``nn.Module`` (ϱ and the dynamics model); the agent registers it as
 its ``representation`` submodule, so its parameters are optimised, clipped and checkpointed with
@@ -26,7 +27,6 @@ the agent's.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -82,7 +82,7 @@ class TaskAddon(Protocol):
 
     def resample(self, mean: Tensor) -> tuple[Tensor, Tensor]: ...
 
-    def loss(self, batch: AddonBatch) -> dict[str, Tensor]: ...
+    def loss(self, batch: AddonBatch) -> tuple[dict[str, Tensor], dict[str, float]]: ...
 
     def param_groups(self, params: list[nn.Parameter], encoder: list[nn.Parameter], lr: float
                      ) -> list[dict[str, Any]] | None: ...
@@ -96,7 +96,7 @@ class TaskAddon(Protocol):
 
     def load_state_dict(self, state: dict[str, Any]) -> None: ...
 
-    def pop_stats(self) -> dict[str, float]: ...
+    def stats(self) -> dict[str, float]: ...
 
 
 def action_dim(space: gym.Space) -> tuple[int, bool]:
@@ -127,11 +127,11 @@ class LotusAddon:
       ``eval_embedding`` (value bootstraps) is the mean.
     - Two CPU generators seeded from the run's seed: ``rollout`` (ψ̂_π samples) and ``loss``
       (bisimulation pairs and reparameterised samples).
-    - ``pop_stats``: the unweighted losses' means since the last call (``tlpg_loss``,
-      ``bisim_loss``, ``dynamics_loss``: logged for every routing, also for the terms that do not
-      train the encoder), ϱ (``task_std_mean/min/max``), ‖ψ̂‖ (``psi_norm``), the weighted TLPG
-      term's gradient on ψ̂ (``tlpg_grad_norm``) and the clipped update's ``tlpg_clipfrac`` /
-      ``tlpg_approx_kl``.
+    - ``loss``'s statistics: the unweighted losses (``tlpg_loss``, ``bisim_loss``,
+      ``dynamics_loss``: logged for every routing, also for the terms that do not train the
+      encoder), ‖ψ̂‖ (``psi_norm``), the weighted TLPG term's gradient on ψ̂
+      (``tlpg_grad_norm``) and the clipped update's ``tlpg_clipfrac`` / ``tlpg_approx_kl``;
+      ``stats``: ϱ (``task_std_mean/min/max``).
     """
 
     needs_next_embedding = True
@@ -140,8 +140,6 @@ class LotusAddon:
         self.module = representation
         self.rollout_gen = torch.Generator().manual_seed(stream_seed(seed, 1))
         self.loss_gen = torch.Generator().manual_seed(stream_seed(seed, 2))
-        self._sums: dict[str, float] = {}
-        self._count = 0
         # Task-level sampling: each env's held ψ̂_π, its log-probability when drawn, and the
         # formula it was drawn for (``None`` until the first rollout step).
         self._held_psi: Tensor | None = None
@@ -232,9 +230,9 @@ class LotusAddon:
 
     # ------------------------------------------------------------------ learning
 
-    def loss(self, batch: AddonBatch) -> dict[str, Tensor]:
-        """The weighted, routed TLPG / bisimulation / dynamics terms, named ``rep_tlpg`` ...;
-        the unweighted ones and the diagnostics are accumulated for ``pop_stats``."""
+    def loss(self, batch: AddonBatch) -> tuple[dict[str, Tensor], dict[str, float]]:
+        """The weighted, routed TLPG / bisimulation / dynamics terms, named ``rep_tlpg`` ...,
+        and this batch's statistics: the unweighted terms and the diagnostics."""
         rep, extras = self.module, batch.extras
         mean = batch.mean
         diagnostics: dict[str, Tensor] = {}
@@ -254,19 +252,11 @@ class LotusAddon:
             sums["tlpg_grad_norm"] = float(grad.norm())
         if "psi_draw" in extras:
             sums["psi_draw_frac"] = float(extras["psi_draw"].mean())
-        for name, value in sums.items():
-            self._sums[name] = self._sums.get(name, 0.0) + value
-        self._count += 1
-        return {f"rep_{name}": value for name, value in weighted.items()}
+        return {f"rep_{name}": value for name, value in weighted.items()}, sums
 
-    def pop_stats(self) -> dict[str, float]:
-        """Mean unweighted losses since the last call, and ϱ now."""
-        count = self._count
-        stats = {name: (total / count if count else math.nan)
-                 for name, total in self._sums.items()}
-        self._sums, self._count = {}, 0
-        stats.update(self.module.stats())
-        return stats
+    def stats(self) -> dict[str, float]:
+        """ϱ now (``task_std_mean/min/max``)."""
+        return self.module.stats()
 
     def own_parameters(self, encoder: list[nn.Parameter]) -> list[nn.Parameter]:
         """The task policy's parameters: the encoder (its mean ψ̂) and ϱ."""

@@ -16,13 +16,14 @@ runs, are what they were.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 import torch
 from torch import nn
 
-from lotus.representation.addon import TaskAddon
+from lotus.representation.addon import AddonBatch, TaskAddon
 
 
 class TaskConditioning:
@@ -35,6 +36,9 @@ class TaskConditioning:
         self.encoder = encoder
         self.addon = addon
         self.task_dim = int(encoder.output_dim)
+        # The add-on's loss statistics since the last ``pop_stats``: sums over its loss calls.
+        self._sums: dict[str, float] = {}
+        self._count = 0
 
     # ------------------------------------------------------------------ what the heads see
 
@@ -96,9 +100,28 @@ class TaskConditioning:
         """The add-on's generators (saved with the checkpoint's RNG state)."""
         return {} if self.addon is None else self.addon.generators()
 
+    def loss(self, batch: AddonBatch) -> dict[str, torch.Tensor]:
+        """The add-on's weighted loss terms on ``batch`` (none without an add-on); the
+        statistics it returns with them are summed for :meth:`pop_stats`."""
+        if self.addon is None:
+            return {}
+        terms, stats = self.addon.loss(batch)
+        for name, value in stats.items():
+            self._sums[name] = self._sums.get(name, 0.0) + value
+        self._count += 1
+        return terms
+
     def pop_stats(self) -> dict[str, float]:
-        """The add-on's statistics since the last call (logged after the algorithm's)."""
-        return {} if self.addon is None else self.addon.pop_stats()
+        """The means of the add-on's loss statistics over its loss calls since the last
+        call, then the add-on's ``stats()`` now; logged after the algorithm's statistics."""
+        if self.addon is None:
+            return {}
+        count = self._count
+        stats = {name: (total / count if count else math.nan)
+                 for name, total in self._sums.items()}
+        self._sums, self._count = {}, 0
+        stats.update(self.addon.stats())
+        return stats
 
     def state_dict(self) -> dict[str, Any]:
         """The add-on's own state (held task-level samples): a checkpoint's

@@ -308,7 +308,7 @@ class PPO:
                                ends=batch["ends"][at], extras={k: v[at] for k, v in extras.items()})
                 terms, out = ppo_loss(agent, mb, cfg)
                 if self.addon is not None:
-                    for name, term in self.addon.loss(AddonBatch(
+                    for name, term in self.conditioning.loss(AddonBatch(
                             out.task_embedding, mb.actions, mb.rewards, mb.ends, mb.extras,
                             returns=mb.returns, advantages=mb.advantages,
                             values=mb.values)).items():

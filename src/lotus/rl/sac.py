@@ -725,9 +725,9 @@ class SAC:
         extras = dict(samples)
         if self.addon.needs_next_embedding:
             extras["next_mean"] = next_mean
-        return self.addon.loss(AddonBatch(mean, batch.actions, batch.rewards, batch.terminated,
-                                          extras, returns=q_target, advantages=advantages,
-                                          values=values))
+        return self.conditioning.loss(AddonBatch(
+            mean, batch.actions, batch.rewards, batch.terminated, extras, returns=q_target,
+            advantages=advantages, values=values))
 
     def _clip(self, params: Iterable[nn.Parameter]) -> torch.Tensor:
         params = list(params)
