@@ -61,3 +61,11 @@ def test_the_real_envs_accept_their_options_and_name_a_wrong_one(env: str, good:
     check_env_options(_config(env, **good))
     with pytest.raises(ConfigError, match=rf"env '{env}' takes no option '{bad}' \(its options"):
         check_env_options(_config(env, **good, **{bad: 1}))
+
+
+def test_what_a_named_factory_binds_is_not_an_option() -> None:
+    """``toilet`` binds its category (``make_toilet_task_vec``): naming it again is refused
+    before the build, not listed among the options."""
+    with pytest.raises(ConfigError, match=r"takes no option 'category' \(its options: dense") as e:
+        check_env_options(_config("toilet", category="trashcan"))
+    assert "category" not in str(e.value).split("(its options:")[1]

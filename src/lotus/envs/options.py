@@ -13,9 +13,12 @@ import inspect
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any
 
-# Filled in by the factory or the world itself, never by the user's options (``substep_hook``:
-# the primitive task envs build their world with their own).
-_POSITIONAL = frozenset({"self", "num_envs", "task", "render_mode", "substep_hook"})
+# Filled in by the factory or the world itself, never by the user's options: the batch size, the
+# task, the render mode, what a named factory binds (``make_toilet_task_vec`` binds ``category``,
+# the robosuite ones ``manipulation``: lotus.envs.named_factories), and ``substep_hook`` (the
+# primitive task envs build their world with their own).
+_POSITIONAL = frozenset({"self", "num_envs", "task", "render_mode", "category", "manipulation",
+                         "substep_hook"})
 
 
 def _keywords(target: Callable[..., Any]) -> tuple[frozenset[str], bool]:
