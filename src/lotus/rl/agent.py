@@ -29,8 +29,8 @@ from lotus.rl.normalize import ObsNormalizer
 TASK_GRAD_CHOICES = ("rl", "none")
 # The critic reads the actor's observation features (``shared``, LTL2Action's agent), or its own
 # copy of the observation net (``separate``, as Stable-Baselines3's MLP policy and CleanRL's
-# agents): shared, the value loss moves the features the policy reads, so the policy changes in
-# an update by more than its own loss asks for.
+# agents). Shared, the value loss also moves the features the policy reads; on the DexArt-like
+# toilet that did not explain PPO's large clip fraction (docs/results.md §8), so shared stays.
 CRITIC_OBS_NET_CHOICES = ("shared", "separate")
 
 # LTL2Action's Gaussian head: mean 2·tanh(·) and std softplus(tanh(·)) + 1e-3, both from the
